@@ -116,8 +116,9 @@ def time_fe(tree: Tree, n_el: int, repeat: int = 3) -> tuple[np.ndarray, float]:
     return f, best
 
 
-def time_mstmm(tree: Tree, f_hi: float, n_grid: int, repeat: int = 3):
-    """MSTMM result for the band [BAND_HZ[0], f_hi] and the best wall time [s]."""
+def time_mstmm(tree: Tree, f_hi: float, n_grid: int | None = None, repeat: int = 3):
+    """MSTMM result for the band [BAND_HZ[0], f_hi] and the best wall time [s] (``n_grid`` None:
+    the grid of a few points per mode that the Wittrick-Williams count proves complete)."""
     best, res = np.inf, None
     with single_thread_blas():        # as for FE (the compiled route does not use BLAS)
         for _ in range(repeat):
@@ -150,6 +151,7 @@ class Results:
     fe_dofs: int
     t_mstmm: float                        # s
     t_fe: float                           # s
+    scan: object                          # FrequencyResult of the timed 5-150 Hz run
     wide: object                          # FrequencyResult over BAND_HZ
     fe_wide: np.ndarray                   # Hz
     shapes: list
@@ -183,7 +185,8 @@ class Results:
                 "max_error_pct_converged": float(np.max(np.abs(self.err_converged))),
                 "max_error_pct_equal_accuracy": float(np.max(np.abs(self.err_equal))),
                 "t_mstmm_s": self.t_mstmm, "t_fe_s": self.t_fe, "speed_ratio_fe_over_mstmm": self.ratio,
-                "roots_in_band": len(self.wide.frequencies), "poles_rejected": len(self.wide.poles)}
+                "roots_in_band": len(self.wide.frequencies), "poles_rejected": len(self.wide.poles),
+                "wittrick_williams_count": self.wide.mode_count, "complete": self.wide.complete}
 
 
 def analyse(**overrides: float) -> Results:
@@ -191,7 +194,7 @@ def analyse(**overrides: float) -> Results:
     from workbench.mstmm.modal import modal_model, mode_shapes
 
     tree = build(**overrides)
-    res, t_m = time_mstmm(tree, 150.0, 400)
+    res, t_m = time_mstmm(tree, 150.0)
     f_m = res.frequencies[:N_MODES]
     n_eq = equal_accuracy_mesh(tree, f_m)
     f_eq, t_fe = time_fe(tree, n_eq)
@@ -216,7 +219,7 @@ def analyse(**overrides: float) -> Results:
     w = np.logspace(np.log10(2 * np.pi * 10), np.log10(2 * np.pi * 300), 400)
     H = np.array([complex(np.squeeze(ss(1j * wi))) for wi in w])
     return Results(apply_overrides(PARAMS, overrides), f_m, f_eq, f_conv, n_eq, fe_model(tree, n_eq).n_dof, t_m,
-                   t_fe, wide, fe_wide, shapes, x, defl, mod.n_states, wn, w / (2 * np.pi),
+                   t_fe, res, wide, fe_wide, shapes, x, defl, mod.n_states, wn, w / (2 * np.pi),
                    20 * np.log10(np.abs(H)))
 
 
@@ -235,6 +238,13 @@ def claims(r: Results) -> list[Claim]:
                       f"{r.t_fe * 1e3:.1f} ms, MSTMM takes {r.t_mstmm * 1e3:.1f} ms scanning the band. The paper does "
                       "not say what its ordinary method was (likely a symbolic or time-domain multibody route). See "
                       "benchmarks/mstmm.py."),
+        Claim("all_modes", f"sign change and bisection on the scanned band find every natural frequency "
+              f"(here {BAND_HZ[0]:g}-{BAND_HZ[1]:g} Hz)", "seed 000 sec. 2.3, Fig. 3",
+              r.wide.mode_count, len(r.wide.frequencies), "", "identity",
+              reading="a scan alone proves nothing (double roots do not change sign, poles do); the paper's value "
+                      "here is the Wittrick-Williams count J(f_hi) - J(f_lo) of the same model (exact dynamic "
+                      "stiffness of the beam, lumped bodies and springs, LDL^T inertia: workbench.mstmm.count), "
+                      f"the workbench's the roots found with multiplicity (FE, 32 beam elements: {len(r.fe_wide)})"),
         Claim("table1_hz", "first six SIMU frequencies 18.17, 37.44, 48.17, 48.41, 62.00, 93.30 Hz",
               "seed 000 Table 1", "18.17, 37.44, 48.17, 48.41, 62.00, 93.30 Hz",
               ", ".join(f"{v:.2f}" for v in r.f_mstmm) + " Hz", comparison="reading",
@@ -278,7 +288,8 @@ def report(r: Results, rep) -> None:
               "First six natural frequencies; error = FE / MSTMM - 1. The coarsest FE mesh within 0.1 % of MSTMM "
               "is the 'equal accuracy' one.")
     rep.table(["route", "time [s]", "size"],
-              [["MSTMM: 400-point vectorised det/SVD scan of 5-150 Hz + refinement", r.t_mstmm, "18 x 18 U_bar"],
+              [[f"MSTMM: {r.scan.grid.size}-point scan of 5-150 Hz (det U_bar by the compiled kernel) + refinement, "
+                f"complete by the Wittrick-Williams count ({r.scan.mode_count} modes)", r.t_mstmm, "18 x 18 U_bar"],
                [f"FE: assemble M, K ({r.n_equal} beam elements) + dense eigh", r.t_fe, f"{r.fe_dofs} DOF"],
                ["ratio t_FE / t_MSTMM", r.ratio, ""]],
               "Wall time, best of 3 (this machine). The paper: MSTMM 0.775 s, ordinary dynamics 131.672 s, 169.9x.")

@@ -29,7 +29,7 @@ from ..params import ArgumentTypeError, ParameterError
 from .assembly import Tree
 from .elements import Absorber, Beam, Hinge, RigidBodyElement, SpringSet, skew
 
-__all__ = ["FEModel", "fe_model", "fe_frequencies", "beam_element"]
+__all__ = ["FEModel", "fe_model", "fe_frequencies", "beam_element", "Assembly", "assemble"]
 
 
 @dataclass
@@ -70,6 +70,52 @@ def fe_frequencies(system: Tree, n_beam_elements: int | Mapping[str, int] = 8,
 
 def fe_model(system: Tree, n_beam_elements: int | Mapping[str, int] = 8) -> FEModel:
     """Assemble M and K of ``system`` (a Chain or Tree), beams with ``n_beam_elements`` each."""
+    parts = assemble(system, n_beam_elements)
+    Kr, Mr, symmetric = parts.K, parts.M, parts.symmetric
+    massless = np.all(Mr == 0, axis=0) & np.all(Mr == 0, axis=1)
+    if np.all(massless):
+        raise ParameterError("fe_model: the system has no mass")
+    m, s = ~massless, massless
+    if np.any(s):
+        Kss = Kr[np.ix_(s, s)]
+        try:
+            X = np.linalg.solve(Kss, Kr[np.ix_(s, m)])
+        except np.linalg.LinAlgError:
+            raise ParameterError("fe_model: a massless part of the system is not held by any spring") from None
+        Kc = Kr[np.ix_(m, m)] - Kr[np.ix_(m, s)] @ X
+    else:
+        Kc = Kr
+    Mc = Mr[np.ix_(m, m)]
+    if symmetric:
+        Kc = 0.5 * (Kc + Kc.T)
+        Mc = 0.5 * (Mc + Mc.T)
+    return FEModel(Mc, Kc, symmetric)
+
+
+@dataclass
+class Assembly:
+    """M and K of a system on its independent degrees of freedom, before the condensation of
+    massless ones (:func:`assemble`).
+
+    Attributes:
+        K, M: stiffness and mass on the independent DOFs (constrained, clamped ones removed).
+        symmetric: False when active feedback makes them non-symmetric.
+        beams: with ``mesh_beams=False``, one (beam, P) per beam, its 12 end DOFs
+            (u, v, w, theta_x, theta_y, theta_z at the input end, then the output end) given
+            by P (12 x n_dof) from the independent DOFs; K and M then hold no beam terms.
+    """
+
+    K: np.ndarray
+    M: np.ndarray
+    symmetric: bool
+    beams: list[tuple[Beam, np.ndarray]]
+
+
+def assemble(system: Tree, n_beam_elements: int | Mapping[str, int] = 8, mesh_beams: bool = True) -> Assembly:
+    """K and M of ``system`` on its independent DOFs (see the module docstring): beams meshed
+    into ``n_beam_elements`` frame elements, or (``mesh_beams=False``) left out and returned
+    with the map to their end DOFs, for an exact dynamic stiffness
+    (:mod:`workbench.mstmm.count`)."""
     if not isinstance(system, Tree):
         raise ArgumentTypeError(f"fe_model needs a Chain or Tree, got {type(system).__name__}")
     counts = list(n_beam_elements.values()) if isinstance(n_beam_elements, Mapping) else [n_beam_elements]
@@ -113,6 +159,7 @@ def fe_model(system: Tree, n_beam_elements: int | Mapping[str, int] = 8) -> FEMo
             nfull += 6
         elif isinstance(el, Beam):
             ne = n_beam_elements.get(name, 8) if isinstance(n_beam_elements, Mapping) else int(n_beam_elements)
+            ne = ne if mesh_beams else 1
             if ne < 1:
                 raise ParameterError(f"n_beam_elements for beam {name!r} must be at least 1, got {ne}")
             nel_of[name] = ne
@@ -128,6 +175,7 @@ def fe_model(system: Tree, n_beam_elements: int | Mapping[str, int] = 8) -> FEMo
     K = np.zeros((nfull, nfull))
     M = np.zeros((nfull, nfull))
     symmetric = True
+    exact: list[tuple[Beam, np.ndarray]] = []
     # slave points of rigid bodies
     master: dict[int, tuple[str, np.ndarray]] = {}
     for name, b0 in body_dof.items():
@@ -145,6 +193,10 @@ def fe_model(system: Tree, n_beam_elements: int | Mapping[str, int] = 8) -> FEMo
         el = els[name]
         if isinstance(el, Beam):
             ne = nel_of[name]
+            if not mesh_beams:
+                nodes = beam_nodes[name]
+                exact.append((el, np.r_[nodes[0]:nodes[0] + 6, nodes[-1]:nodes[-1] + 6]))
+                continue
             Ke, Me = beam_element(el, el.length / ne)
             nodes = beam_nodes[name]
             for i in range(ne):
@@ -172,25 +224,7 @@ def fe_model(system: Tree, n_beam_elements: int | Mapping[str, int] = 8) -> FEMo
     # point elements (hinge-free absorber) tie their input and output points together
     ties = [(in_pt[n][0], out_pt[n]) for n in system.order if isinstance(els[n], Absorber)]
     T = _constraint_map(npt, nfull, master, fixed_pts, body_dof, ties)
-    Kr, Mr = T.T @ K @ T, T.T @ M @ T
-    massless = np.all(Mr == 0, axis=0) & np.all(Mr == 0, axis=1)
-    if np.all(massless):
-        raise ParameterError("fe_model: the system has no mass")
-    m, s = ~massless, massless
-    if np.any(s):
-        Kss = Kr[np.ix_(s, s)]
-        try:
-            X = np.linalg.solve(Kss, Kr[np.ix_(s, m)])
-        except np.linalg.LinAlgError:
-            raise ParameterError("fe_model: a massless part of the system is not held by any spring") from None
-        Kc = Kr[np.ix_(m, m)] - Kr[np.ix_(m, s)] @ X
-    else:
-        Kc = Kr
-    Mc = Mr[np.ix_(m, m)]
-    if symmetric:
-        Kc = 0.5 * (Kc + Kc.T)
-        Mc = 0.5 * (Mc + Mc.T)
-    return FEModel(Mc, Kc, symmetric)
+    return Assembly(T.T @ K @ T, T.T @ M @ T, symmetric, [(b, T[idx]) for b, idx in exact])
 
 
 def beam_element(beam: Beam, h: float) -> tuple[np.ndarray, np.ndarray]:

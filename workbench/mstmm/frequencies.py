@@ -17,6 +17,13 @@ this has three failure modes, handled here:
   the nullity of U_bar(0) (det ~ omega^(2 nullity) there, no sign change);
 * **overflow**: the entries grow like cosh(lambda L); the matrix comes column-scaled
   from the assembly, det is taken as ``slogdet`` plus the logarithms of the scales;
+* **how many roots** (:mod:`workbench.mstmm.count`): where it applies, the
+  Wittrick-Williams count J(f_hi) - J(f_lo) gives the exact number of natural
+  frequencies in the band before the scan; the roots found must match it (their
+  multiplicities add up to it; a root found without a sign change of det is confirmed by
+  J on both sides), which proves the scan complete on a grid of a few points per mode, and
+  the cells whose roots do not match their own count are scanned again (nested) until
+  they do;
 * **roots hidden by the scan** (every route, :func:`solve_frequencies`): a root without
   sign change within a cell of a sign change (double roots beside simple ones, symmetric
   branches) is searched on det with the found roots divided out
@@ -55,6 +62,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -63,6 +71,8 @@ from scipy import optimize
 
 from ..params import ArgumentTypeError, ParameterError, check_positive
 from .elements import Absorber
+from .assembly import Tree
+from .kernel import _fingerprint
 
 __all__ = ["natural_frequencies", "solve_frequencies", "FrequencyResult", "Root", "BandError"]
 
@@ -83,6 +93,17 @@ RIGID_NULL_TOL = 1e-10
 RIGID_OFFSET = 1e-6
 #: a root refined within this relative distance outside [f_lo, f_hi] lies on the band edge
 EDGE_RTOL = 1e-9
+#: the Wittrick-Williams count of the band is taken at f_lo (1 - COUNT_EDGE), f_hi (1 + COUNT_EDGE)
+COUNT_EDGE = EDGE_RTOL
+#: n_grid=None with the count: COUNT_GRID_PER_MODE points per counted mode, + 8, at least COUNT_GRID_MIN
+COUNT_GRID_PER_MODE = 4
+COUNT_GRID_MIN = 16
+#: n_grid=None without the count (active feedback, ``count=False``)
+DEFAULT_GRID = 1000
+#: a cell whose roots do not match its count is scanned again on this many points
+COUNT_CELL_POINTS = 16
+#: ... at most this many times nested (each level shrinks the cell 15 x)
+COUNT_MAX_DEPTH = 6
 
 
 class BandError(ParameterError):
@@ -127,6 +148,12 @@ class FrequencyResult:
             scaled matrix A on the grid, an upper bound of sigma_min that vanishes exactly
             at the roots (what that route scans instead of sigma; from its LU factors).
         method: the route that computed it ("compiled", "batched" or "scalar").
+        mode_count: the number of natural frequencies in the band by the Wittrick-Williams
+            count (:mod:`workbench.mstmm.count`; None where it does not apply).
+        complete: True if the roots match that count (their multiplicities add up to it,
+            and the count between consecutive roots confirms each one's multiplicity: no
+            root missed, none taken twice); False if they do not (a warning was given);
+            None without the count.
     """
 
     roots: list[Root]
@@ -139,6 +166,8 @@ class FrequencyResult:
     f_hi: float
     sigma_estimate: np.ndarray | None = None
     method: str = "batched"
+    mode_count: int | None = None
+    complete: bool | None = None
     _sigma_of: Callable | None = field(default=None, repr=False, compare=False)
 
     @property
@@ -196,14 +225,16 @@ def natural_frequencies(system, f_lo: float, f_hi: float, **kwargs) -> np.ndarra
     return solve_frequencies(system, f_lo, f_hi, **kwargs).frequencies
 
 
-def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int = 1000,
-                      xtol: float = 1e-13, method: str = "auto") -> FrequencyResult:
+def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int | None = None,
+                      xtol: float = 1e-13, method: str = "auto", count: str | bool = "auto") -> FrequencyResult:
     """Scan [f_lo, f_hi] Hz on ``n_grid`` points, bracket and refine every root of det (eq. 29).
 
     Args:
         system: a Chain or Tree.
         f_lo, f_hi: the band [Hz], 0 <= f_lo < f_hi.
-        n_grid: number of grid frequencies (vectorised evaluation).
+        n_grid: number of grid frequencies (vectorised evaluation). None (default): with
+            the Wittrick-Williams count (below) COUNT_GRID_PER_MODE points per counted mode
+            + 8 (at least COUNT_GRID_MIN), else DEFAULT_GRID (1000).
         xtol: relative tolerance on the refined roots.
         method: "auto" (default): "compiled" where it is available (a Tree or Chain of the
             kernel's elements, a C compiler, ``WORKBENCH_NO_JIT`` unset), else "batched".
@@ -222,6 +253,17 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int = 1000,
             bracket, one propagation per trial frequency (kept for comparison, see
             benchmarks/mstmm.py). Both apply the same root tests (pole rejection,
             multiplicities, rigid modes, closed band).
+        count: "auto" (default): where the Wittrick-Williams count applies
+            (:mod:`workbench.mstmm.count`: conservative systems of beams, rigid bodies,
+            spring sets, hinges, absorbers), the number of natural frequencies in the band
+            is counted exactly first (``FrequencyResult.mode_count``) and the roots found
+            are checked against it (``FrequencyResult.complete``): where they match, the
+            searches for roots a scan cannot see (beside sign changes, at absorber
+            frequencies) are skipped, as the count proves that none is missing; where they
+            do not, those searches run, then every grid cell whose roots differ from its own
+            count is scanned again, nested (:func:`_refine_by_count`), and a RuntimeWarning
+            says if a difference remains. True: require the count (ParameterError where it
+            does not apply); False: the scan alone, as before the count existed.
     """
     if method not in ("auto", "compiled", "batched", "scalar"):
         raise ParameterError(f"method must be 'auto', 'compiled', 'batched' or 'scalar', got {method!r}")
@@ -233,13 +275,28 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int = 1000,
         raise BandError(f"band: f_lo must not be negative, got {f_lo:g} Hz")
     if f_lo >= f_hi:
         raise BandError(f"band: f_lo ({f_lo:g} Hz) must be below f_hi ({f_hi:g} Hz), the band is empty")
-    if isinstance(n_grid, (bool, np.bool_)) or not isinstance(n_grid, (int, float, np.integer, np.floating)):
-        raise ArgumentTypeError(f"n_grid must be an integer, got {type(n_grid).__name__} {n_grid!r}")
-    if not math.isfinite(float(n_grid)) or float(n_grid) != int(n_grid):
-        raise BandError(f"band: n_grid must be a whole number, got {n_grid!r}")
-    if int(n_grid) < 3:
-        raise BandError(f"band: n_grid must be at least 3, got {n_grid}")
+    if n_grid is not None:
+        if isinstance(n_grid, (bool, np.bool_)) or not isinstance(n_grid, (int, float, np.integer, np.floating)):
+            raise ArgumentTypeError(f"n_grid must be an integer or None, got {type(n_grid).__name__} {n_grid!r}")
+        if not math.isfinite(float(n_grid)) or float(n_grid) != int(n_grid):
+            raise BandError(f"band: n_grid must be a whole number, got {n_grid!r}")
+        if int(n_grid) < 3:
+            raise BandError(f"band: n_grid must be at least 3, got {n_grid}")
     xtol = check_positive("xtol", xtol)
+    t0 = time.perf_counter()
+    fp = _fingerprint(system) if isinstance(system, Tree) else None
+    counter = _counter(system, count, fp)
+    n_count = edges = None
+    if counter is not None:
+        # the band [f_lo, f_hi] is closed: count just beyond both edges (J counts below)
+        pts, js = counter.counts_near(np.array([f_lo * (1 - COUNT_EDGE), f_hi * (1 + COUNT_EDGE)]))
+        if np.all(js >= 0):
+            edges = ((float(pts[0]), int(js[0])), (float(pts[1]), int(js[1])))
+            n_count = edges[1][1] - edges[0][1]
+        else:
+            counter = None
+    if n_grid is None:
+        n_grid = DEFAULT_GRID if n_count is None else max(COUNT_GRID_MIN, COUNT_GRID_PER_MODE * n_count + 8)
     need = _scan_bytes(system, int(n_grid))
     if need > GRID_MEMORY_LIMIT:
         per = need / int(n_grid)
@@ -248,7 +305,6 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int = 1000,
                         f"{GRID_MEMORY_LIMIT / 1024 ** 3:.3g} GiB, i.e. n_grid <= {int(GRID_MEMORY_LIMIT // per):d}); "
                         f"split the band into sub-bands and call solve_frequencies on each, or use a "
                         f"coarser grid (roots are refined to xtol whatever the grid)")
-    t0 = time.perf_counter()
     ev = _Evaluator(system, reference=method == "scalar")
     grid = np.linspace(f_lo, f_hi, int(n_grid))
     # the band is closed: scan one cell beyond each edge (not below 0) so that a root on an
@@ -261,13 +317,7 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int = 1000,
         # matrix: the scan raised "not finite"): evaluate it PARITY_STEP beside instead
         hit = np.abs(scan - f_p) <= 8 * np.finfo(float).eps * f_p
         scan[hit] = f_p + PARITY_STEP * max(f_p, step)
-    route, kern = _route(system, method, float(scan[-1]) * (1 + 1e-6))
-
-    def run(pts: np.ndarray):
-        if route == "compiled":
-            return _scan_compiled(kev, pts, xtol, _OrderTest(ev, step))
-        return (_scan if route == "scalar" else _scan_batched)(ev, pts, xtol)
-
+    route, kern = _route(system, method, float(scan[-1]) * (1 + 1e-6), fp)
     if route == "compiled":
         # the numpy evaluator's fixed row scaling is set on its first use: from points
         # spread over the scan, as the batched route sets it from the whole grid, not from
@@ -275,34 +325,82 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int = 1000,
         # singular values: review-mstmm, a triple root on a grid point listed once)
         ev.rowscale_from = scan[np.unique(np.linspace(0, scan.size - 1, 33).round().astype(int))]
         kev = _KernelEvaluator(kern, ev)
-    roots, poles, (sgn, log_hadamard, sig, ld_scan) = run(scan)
-    pts, sgn_scan = scan, sgn
-    zeros = [r.frequency for r in roots if r.how == "exact zero"]
-    if zeros:
-        # det exactly 0 on a grid point hides the sign changes of the two cells beside it
-        # (review-mstmm: a root in a neighbouring cell was missed): scan again with points
-        # PARITY_STEP beside every exact zero (the grid data returned stay the first scan's)
-        hz = np.array([PARITY_STEP * max(z, step) for z in zeros])
-        extra = np.concatenate([np.array(zeros) - hz, np.array(zeros) + hz])
-        extra = extra[(extra > scan[0]) & (extra < scan[-1])]
-        pts = np.unique(np.concatenate([scan, extra]))
-        roots, poles, (sgn_scan, _, _, ld_scan) = run(pts)
-    roots = roots + _beside_sign_changes(kev if route == "compiled" else ev, pts, sgn_scan, ld_scan, roots, xtol,
-                                         _OrderTest(ev, step) if route == "compiled" else None)
+    fev = kev if route == "compiled" else ev
+
+    def find(pts: np.ndarray, stp: float, lean: bool = False):
+        """The scan on ``pts`` (grid step ``stp``), again beside exact zeros on grid points.
+        ``lean`` (the compiled route, where the count will check the result): every root's
+        multiplicity is its parity, without the order test's probes."""
+        order = (_ParityOnly(ev) if lean else _OrderTest(ev, stp)) if route == "compiled" else None
+        if route == "compiled":
+            run = lambda q: _scan_compiled(kev, q, xtol, order)          # noqa: E731
+        else:
+            run = lambda q: (_scan if route == "scalar" else _scan_batched)(ev, q, xtol)   # noqa: E731
+        found, pls, data = run(pts)
+        sg_pts, ld_pts = data[0], data[3]
+        zeros = [r.frequency for r in found if r.how == "exact zero"]
+        if zeros:
+            # det exactly 0 on a grid point hides the sign changes of the two cells beside it
+            # (review-mstmm: a root in a neighbouring cell was missed): scan again with points
+            # PARITY_STEP beside every exact zero (the grid data returned stay the first scan's)
+            hz = np.array([PARITY_STEP * max(z, stp) for z in zeros])
+            extra = np.concatenate([np.array(zeros) - hz, np.array(zeros) + hz])
+            extra = extra[(extra > pts[0]) & (extra < pts[-1])]
+            pts = np.unique(np.concatenate([pts, extra]))
+            found, pls, (sg_pts, _, _, ld_pts) = run(pts)
+
+        def searches(lo: float, hi: float) -> list[Root]:
+            """The searches for roots the scan cannot see (beside sign changes, at absorber
+            frequencies): not needed where the count proves that none is missing."""
+            return (_beside_sign_changes(fev, pts, sg_pts, ld_pts, found, xtol, order)
+                    + _absorber_modes(system, fev, lo, hi, stp))
+
+        return found, pls, data, searches
+
+    roots, poles, (sgn, log_hadamard, sig, ld_scan), searches = find(scan, step, lean=counter is not None)
+    lo_tol, hi_tol = (f_lo * (1 - EDGE_RTOL), f_hi * (1 + EDGE_RTOL)) if edges is None else (edges[0][0],
+                                                                                          edges[1][0])
+    complete = None
+    if counter is None:
+        roots = roots + searches(f_lo, f_hi)
+    else:
+        roots = _merge(roots, xtol)
+        complete = _count_agrees(counter, roots, edges)
+        if not complete and route == "compiled":
+            # the lean scan's roots do not match the count: the full scan (order tests)
+            roots, poles, _, searches = find(scan, step)
+            roots = _merge(roots, xtol)
+            complete = _count_agrees(counter, roots, edges)
+        if not complete:
+            roots = _merge(roots + searches(f_lo, f_hi), xtol)
+            complete = _count_agrees(counter, roots, edges)
+        if not complete:
+            def cell(lo: float, hi: float) -> list[Root]:
+                q = np.linspace(lo, hi, COUNT_CELL_POINTS)
+                found, _, _, more = find(q, float(q[1] - q[0]))
+                return _merge(found + more(lo, hi), xtol)
+
+            cells = np.concatenate([[edges[0][0]], scan[(scan > edges[0][0]) & (scan < edges[1][0])],
+                                    [edges[1][0]]])
+            roots, complete = _refine_by_count(counter, cell, roots, cells, xtol)
+        if not complete:
+            warnings.warn(f"solve_frequencies: the roots found in {f_lo:g}-{f_hi:g} Hz do not match the "
+                          f"Wittrick-Williams count of {n_count} natural frequencies there "
+                          f"(FrequencyResult.complete is False); a finer n_grid may help",
+                          RuntimeWarning, stacklevel=2)
     inside = slice(len(lo_ext), len(lo_ext) + grid.size)
     sgn, log_hadamard, sig = sgn[inside], log_hadamard[inside], sig[inside]
-    lo_tol, hi_tol = f_lo * (1 - EDGE_RTOL), f_hi * (1 + EDGE_RTOL)
-    roots = roots + _absorber_modes(system, kev if route == "compiled" else ev, f_lo, f_hi, step)
     roots = [r for r in _merge(roots, xtol) if lo_tol <= r.frequency <= hi_tol]
     poles = [p for p in poles if lo_tol <= p <= hi_tol]
     seconds = time.perf_counter() - t0
     det_norm = sgn * np.exp(np.clip(log_hadamard, -745, 0))
+    counted = dict(mode_count=n_count, complete=complete)
     if route == "compiled":
         return FrequencyResult(roots, np.array(sorted(poles)), grid, det_norm, None, seconds, f_lo, f_hi,
                                sigma_estimate=sig, method=route,
-                               _sigma_of=lambda g: _grid_sigma(system, scan)[inside])
+                               _sigma_of=lambda g: _grid_sigma(system, scan)[inside], **counted)
     return FrequencyResult(roots, np.array(sorted(poles)), grid, det_norm, sig, seconds, f_lo, f_hi,
-                           method=route)
+                           method=route, **counted)
 
 
 # --------------------------------------------------------------------------- internals
@@ -524,7 +622,93 @@ class _Evaluator:
         return float(self.full(np.array([f]))[2][0])
 
 
-def _route(system, method: str, f_top: float):
+def _counter(system, count, fingerprint: tuple | None = None):
+    """The Wittrick-Williams counter of ``system`` (:mod:`workbench.mstmm.count`) or None:
+    ``count`` "auto" (where it applies), True (required: ParameterError where it does not
+    apply) or False."""
+    if count not in ("auto", True, False) or isinstance(count, (int, float)) and not isinstance(count, bool):
+        raise ParameterError(f"count must be 'auto', True or False, got {count!r}")
+    if count is False:
+        return None
+    from . import count as _count
+
+    why = _count.unsupported(system)
+    if why is not None:
+        if count is True:
+            raise ParameterError(f"count=True: the Wittrick-Williams count does not apply here: {why}")
+        return None
+    return _count.dynamic_stiffness(system, fingerprint)
+
+
+#: roots whose ``how`` says det changed sign across them: zeros of odd order of det
+_SIGN_CHANGE = ("sign change", "sign change (refined cell)")
+
+
+def _count_agrees(counter, roots: list[Root], edges) -> bool:
+    """True if the roots found between the count's band edges are exactly those the
+    Wittrick-Williams count J proves there: their multiplicities add up to J(b) - J(a)
+    (a root missed, or a multiplicity too low, fails it), and every root not found by a
+    sign change of det (a minimum of |det|, an exact zero: those could be a near-root that
+    is none, compensating a missed one) is confirmed by J on both sides of it, at the
+    midpoints to its neighbours. A sign-change root is a zero of det of odd order (det
+    changes sign there and |det| has dropped by ROOT_DROP: not a pole)."""
+    (a, ja), (b, jb) = edges
+    inside = [r for r in roots if a <= r.frequency < b]
+    if sum(r.multiplicity for r in inside) != jb - ja:
+        return False
+    check = [i for i, r in enumerate(inside) if r.how not in _SIGN_CHANGE or r.multiplicity != 1]
+    if not check:
+        return True
+    f = np.array([a] + [r.frequency for r in inside] + [b])
+    mid = 0.5 * (f[:-1] + f[1:])
+    need = sorted({i for k in check for i in (k, k + 1)})     # the midpoints beside each root checked
+    need = [i for i in need if 0 < i < len(inside)]
+    js = {0: ja, len(inside): jb}
+    if need:
+        _, jm = counter.counts_near(mid[need])
+        if np.any(jm < 0):
+            return False
+        js.update(zip(need, (int(j) for j in jm)))
+    return all(js[k + 1] - js[k] == inside[k].multiplicity for k in check)
+
+
+def _refine_by_count(counter, cell, roots: list[Root], pts: np.ndarray, xtol: float,
+                     depth: int = 0) -> tuple[list[Root], bool]:
+    """Roots that match the Wittrick-Williams count in every cell between the ``pts`` [Hz]:
+    a cell whose roots do not match its count J(hi) - J(lo) is scanned again on
+    COUNT_CELL_POINTS points (``cell(lo, hi)``: the scan with every search) and its
+    sub-cells checked the same way, at most COUNT_MAX_DEPTH levels deep. A cell narrower
+    than the roots' tolerance whose count still differs holds one root with the count's
+    multiplicity (a multiple root the scan could not resolve). Returns (roots, all cells
+    match)."""
+    pts, js = counter.counts_near(np.asarray(pts, float))
+    if np.any(js < 0):
+        return roots, False
+    out: list[Root] = []
+    ok = True
+    for c in range(pts.size - 1):
+        lo, hi, want = float(pts[c]), float(pts[c + 1]), int(js[c + 1] - js[c])
+        have = [r for r in roots if lo <= r.frequency < hi]
+        if sum(r.multiplicity for r in have) == want and (len(have) < 2 or depth >= COUNT_MAX_DEPTH):
+            out += have
+            continue
+        if hi - lo <= 1e3 * xtol * max(hi, 1.0):
+            if want:
+                x = have[0].frequency if len(have) == 1 else 0.5 * (lo + hi)
+                out.append(Root(x, want, f"Wittrick-Williams count (isolated to {hi - lo:.2g} Hz)"))
+            continue
+        if depth >= COUNT_MAX_DEPTH:
+            out += have
+            ok = False
+            continue
+        sub = cell(lo, hi)
+        r2, ok2 = _refine_by_count(counter, cell, sub, np.linspace(lo, hi, COUNT_CELL_POINTS), xtol, depth + 1)
+        out += r2
+        ok &= ok2
+    return _merge(out, xtol), ok
+
+
+def _route(system, method: str, f_top: float, fingerprint: tuple | None = None):
     """(route, kernel): the compiled kernel for "auto"/"compiled" where available."""
     if method not in ("auto", "compiled"):
         return method, None
@@ -536,7 +720,7 @@ def _route(system, method: str, f_top: float):
     kern = None
     if why is None:
         try:
-            kern = _kernel.kernel_for(system, f_top)
+            kern = _kernel.kernel_for(system, f_top, fingerprint)
         except ValueError as exc:
             why = str(exc)
     if why is not None:
@@ -573,10 +757,10 @@ class _KernelEvaluator:
 
     def full(self, f: np.ndarray, hadamard: bool = False, svd=None, flag: bool = False):
         f = np.atleast_1d(np.asarray(f, float))
-        out = self.kernel(2 * np.pi * f)
-        sgn, ld, piv, had = out[:, 0].copy(), out[:, 1].copy(), out[:, 2].copy(), out[:, 3].copy()
-        bad = ~np.isfinite(sgn)
-        if np.any(bad):
+        out = self.kernel(2 * np.pi * f).T            # a fresh array: its rows are ours
+        sgn, ld, piv, had = out
+        bad = np.isnan(sgn)
+        if bad.any():
             b_sgn, b_ld, b_sig, _, b_had = self.ref.full(f[bad], hadamard=True, flag=flag)
             sgn[bad], ld[bad], piv[bad], had[bad] = b_sgn, b_ld, b_sig, b_had
         res = (sgn, ld, piv, piv[:, None])
@@ -610,6 +794,21 @@ class _OrderTest:
             return float(r), parity
         s = self.ref.full(np.array([a, b, r]))[3]
         return _multiplicity(self.ref, r, s[0], s[1], parity, a, b, xtol, s_r=s[2])
+
+
+class _ParityOnly:
+    """:class:`_OrderTest`'s interface without probes: the multiplicity is the parity (for
+    a first scan whose roots the Wittrick-Williams count then checks; ``ref``: the numpy
+    route, for the rigid-body nullity at 0 Hz)."""
+
+    def __init__(self, ref: _Evaluator) -> None:
+        self.ref = ref
+
+    def probes(self, r: float) -> list[float]:
+        return []
+
+    def multiplicity(self, r: float, parity: int, lds, a: float, b: float, xtol: float):
+        return float(r), parity
 
 
 #: interior points of one zoom step of the compiled route (the cell shrinks (ZOOM_POINTS + 1) / 2 x)
@@ -790,9 +989,12 @@ def _zoom_cells(ev, a, b, sa, sb, la, lb, xtol: float):
             Y = np.concatenate([[va[z]], lg[m], [vb[z]]])
             q = int(np.argmin(Y))
             lo, hi = max(q - 1, 0), min(q + 1, X.size - 1)
+            # the gain on the previous step's lowest point, not on the lowest ever: a point
+            # that fell close to a root by chance must not stop the zoom while the cell
+            # around the root is still wide (it stopped 7e-6 off a double root on a coarse grid)
             gain = best_y[z] - Y[q] if np.isfinite(best_y[z]) else np.inf
             stall[z] = stall[z] + 1 if gain <= _STALL else 0
-            best_y[z] = min(best_y[z], Y[q])
+            best_y[z] = Y[q]
             best_x[z] = X[q]
             a[z], b[z], va[z], vb[z] = X[lo], X[hi], Y[lo], Y[hi]
             sa[z], sb[z] = row_g[lo], row_g[hi]

@@ -58,7 +58,7 @@ from pathlib import Path
 import numpy as np
 
 from .assembly import FALLBACK_MAX_Z, Tree
-from .elements import Absorber, Beam, Hinge, RigidBodyElement, SpringSet
+from .elements import Absorber, Beam, Feedback, Hinge, Point, RigidBodyElement, SpringDamper, SpringSet
 
 __all__ = ["DetKernel", "unsupported", "kernel_for", "kernel_available", "library_path"]
 
@@ -74,15 +74,19 @@ _LIB: list = []
 
 
 def unsupported(system) -> str | None:
-    """None if the compiled kernel handles ``system``, else the reason it does not."""
+    """None if the compiled kernel handles ``system``, else the reason it does not: a Chain
+    or Tree of undamped, passive Beam, RigidBodyElement, SpringSet (no active feedback),
+    Hinge and Absorber elements (the same set has an exact dynamic stiffness for the
+    Wittrick-Williams count, :mod:`workbench.mstmm.count`)."""
     if not isinstance(system, Tree):
         return f"{type(system).__name__} is not a Chain or Tree"
     for name, el in system.elements.items():
         if isinstance(el, SpringSet):
             if el.feedback is not None:
-                return f"element {name!r} has active feedback"
+                return f"element {name!r} has active feedback (not a passive, conservative element)"
         elif type(el) not in (Beam, RigidBodyElement, Hinge, Absorber):
-            return f"element {name!r} is a {type(el).__name__} (not in the kernel's element set)"
+            return (f"element {name!r} is a {type(el).__name__} (not one of Beam, RigidBodyElement, SpringSet, "
+                    f"Hinge, Absorber)")
     return None
 
 
@@ -97,11 +101,12 @@ def kernel_available() -> bool:
         return False
 
 
-def kernel_for(system: Tree, f_hi: float) -> "DetKernel":
+def kernel_for(system: Tree, f_hi: float, fingerprint: tuple | None = None) -> "DetKernel":
     """The kernel of ``system`` for bands up to ``f_hi`` [Hz] (beam segment counts from f_hi),
     cached on the system (as its row metric and its elements' constant transfer matrices
     are: elements are not to be changed after first use; a changed model is a new Tree)
-    or built now (a fraction of a millisecond)."""
+    or built now (a fraction of a millisecond). ``fingerprint``: :func:`_fingerprint` of
+    ``system`` if the caller has it (it costs tens of microseconds)."""
     w_hi = 2 * math.pi * float(f_hi)
     w = np.array([w_hi])
     # the key: segment counts and which beams pass FALLBACK_MAX_Z (the refusal is the build's)
@@ -110,7 +115,7 @@ def kernel_for(system: Tree, f_hi: float) -> "DetKernel":
     # and the elements themselves (identity, type and public parameters): an element
     # replaced in ``system.elements`` or a parameter changed in place gets a new kernel
     # (review-mstmm: the old system's frequencies were returned)
-    key = (segs, _fingerprint(system))
+    key = (segs, _fingerprint(system) if fingerprint is None else fingerprint)
     cache = system.__dict__.setdefault("_det_kernels", {})
     k = cache.get(key)
     if k is None:
@@ -159,6 +164,9 @@ class DetKernel:
         self._br = _library().mstmm_brackets
         self._locks = [threading.Lock(), threading.Lock()]
         self._lock = self._locks[0]
+        # the program's arguments of every C call (plain ints: the argtypes convert them)
+        self._prog = (self._ops.size // _STRIDE, self._ops.ctypes.data, self._cst.ctypes.data,
+                      self._fin.ctypes.data, self.n, self._nslots)
         self.calls = 0
 
     def __call__(self, omega: np.ndarray) -> np.ndarray:
@@ -181,12 +189,8 @@ class DetKernel:
         return res
 
     def _run(self, w: np.ndarray, res: np.ndarray, buf: int) -> None:
-        p = ctypes.c_void_p
         with self._locks[buf]:
-            self._fn(ctypes.c_int(w.size), p(w.ctypes.data), ctypes.c_int(self._ops.size // _STRIDE),
-                     p(self._ops.ctypes.data), p(self._cst.ctypes.data), p(self._fin.ctypes.data),
-                     ctypes.c_int(self.n), ctypes.c_int(self._nslots), p(self._works[buf].ctypes.data),
-                     p(res.ctypes.data))
+            self._fn(w.size, w.ctypes.data, *self._prog, self._works[buf].ctypes.data, res.ctypes.data)
 
     def brackets(self, a, b, sa, sb, la, lb, xtol: float, maxit: int = 300) -> tuple[np.ndarray, np.ndarray]:
         """Brent's method on every sign-change bracket [a, b] [Hz] of det U_bar (signs and
@@ -199,13 +203,9 @@ class DetKernel:
         iters = np.empty(nb, dtype=np.int32)
         if nb == 0:
             return root, iters
-        p = ctypes.c_void_p
         with self._lock:
-            self._br(ctypes.c_int(nb), *(p(v.ctypes.data) for v in arrs), ctypes.c_double(xtol),
-                     ctypes.c_int(maxit), ctypes.c_int(self._ops.size // _STRIDE), p(self._ops.ctypes.data),
-                     p(self._cst.ctypes.data), p(self._fin.ctypes.data), ctypes.c_int(self.n),
-                     ctypes.c_int(self._nslots), p(self._work.ctypes.data), p(root.ctypes.data),
-                     p(iters.ctypes.data))
+            self._br(nb, *(v.ctypes.data for v in arrs), float(xtol), int(maxit), *self._prog,
+                     self._work.ctypes.data, root.ctypes.data, iters.ctypes.data)
         self.calls += int(np.abs(iters).sum())
         return root, iters
 
@@ -230,30 +230,53 @@ def _pool():
     return _POOL[0][1]
 
 
+_ATOMS = frozenset((bool, int, float, complex, str, type(None)))
+#: frozen dataclasses of this package (their fields are validated tuples and strings: hashable by value)
+_OWN_FROZEN = frozenset((SpringDamper, Feedback, Point))
+
+
 def _freeze(v, depth: int = 0):
-    """A hashable exact image of a parameter value (arrays by their bytes, objects by their
-    public attributes)."""
-    if isinstance(v, np.ndarray):
-        return (v.dtype.str, v.shape, v.tobytes())
-    if isinstance(v, (bool, int, float, complex, str, type(None))):
+    """A hashable exact image of a parameter value (arrays by their bytes, frozen dataclasses
+    as themselves: immutable and compared by value, objects by their public attributes)."""
+    t = type(v)
+    if t in _ATOMS:
         return v
+    if t is np.ndarray:
+        return (v.dtype.str, v.shape, v.tobytes())
     if isinstance(v, np.generic):
         return v.item()
+    if t in _OWN_FROZEN:
+        return v
+    params = getattr(t, "__dataclass_params__", None)
+    if params is not None and params.frozen:
+        try:
+            hash(v)
+            return v
+        except TypeError:
+            pass
     if depth > 4:
-        return (type(v).__name__, id(v))
-    if isinstance(v, (list, tuple)):
-        return tuple(_freeze(x, depth + 1) for x in v)
+        return (t.__name__, id(v))
+    if t is tuple and _ATOMS.issuperset(map(type, v)):
+        return v
+    if t is list or t is tuple:
+        return tuple(x if type(x) in _ATOMS else _freeze(x, depth + 1) for x in v)
     if isinstance(v, dict):
         return tuple(sorted((str(a), _freeze(b, depth + 1)) for a, b in v.items()))
     if hasattr(v, "__dict__"):
-        return (type(v).__name__, tuple(sorted((a, _freeze(b, depth + 1)) for a, b in vars(v).items()
-                                              if not a.startswith("_"))))
-    return (type(v).__name__, repr(v))
+        return (t.__name__, _public(v, depth))
+    return (t.__name__, repr(v))
+
+
+def _public(v, depth: int = 0) -> tuple:
+    """The public attributes of ``v``, frozen (in their insertion order: an object built
+    another way may get another key, never a wrong one)."""
+    return tuple((a, b if type(b) in _ATOMS else _freeze(b, depth + 1)) for a, b in vars(v).items()
+                 if a[0] != "_")
 
 
 def _fingerprint(system: Tree) -> tuple:
     """Identity, type and public parameters of every element of ``system`` (kernel_for's key)."""
-    return tuple((name, id(el), _freeze(el)) for name, el in system.elements.items())
+    return tuple((name, id(el), type(el), _public(el)) for name, el in system.elements.items())
 
 
 def _program(tree: Tree, w_hi: float):

@@ -1,0 +1,324 @@
+"""How many natural frequencies lie below a frequency: the Wittrick-Williams count.
+
+For an undamped, conservative structure assembled from members whose exact dynamic
+stiffness is known, Wittrick & Williams (Q. J. Mech. Appl. Math. 24 (1971) 263-284,
+"A general algorithm for computing natural frequencies of elastic structures") prove
+
+    J(omega) = J0(omega) + s{D(omega)},
+
+where J is the number of natural frequencies strictly below omega, D(omega) the exact
+dynamic stiffness matrix on the nodal degrees of freedom (lumped masses and inertias
+entering as -omega^2 M, springs as K), s{D} its number of negative eigenvalues (the
+negative pivots of a symmetric LDL^T factorisation, by Sylvester's law of inertia) and J0
+the sum over members of their natural frequencies below omega with all their end
+freedoms clamped. Here the nodes and the lumped parts are those of the finite-element
+assembly (:func:`workbench.mstmm.fem.assemble`: rigid bodies at their centres of mass
+with their end points as slaves, absorber masses, spring sets and hinges as stiffness),
+and every :class:`~workbench.mstmm.Beam` is one member with its exact dynamic stiffness
+(axial and torsional rods, Euler-Bernoulli bending in two planes: the physics of its
+transfer matrix, seed 000 eqs 2-4), so the count is exact for the same model whose
+det U_bar the transfer-matrix route solves, not for a mesh.
+
+:func:`solve_frequencies <workbench.mstmm.frequencies.solve_frequencies>` uses it to
+prove that a scan found every root in the band (``FrequencyResult.count``) and to find the
+cells where roots are missing when it did not.
+
+    >>> from workbench.mstmm import Beam, Chain
+    >>> from workbench.mstmm.count import mode_count
+    >>> beam = Beam(1.0, EA=2e8, EIy=3e5, EIz=1.5e5, GJ=1e5, mass_per_length=10.0,
+    ...             polar_inertia_per_length=0.02)
+    >>> mode_count(Chain([beam], start="clamped", end="free"), 1.0, 500.0)
+    3
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.linalg import lapack
+
+from ..params import ParameterError
+from .assembly import Tree
+from .elements import Beam
+from .kernel import unsupported as _kernel_unsupported
+
+__all__ = ["DynamicStiffness", "dynamic_stiffness", "mode_count", "beam_dynamic_stiffness",
+           "clamped_beam_count", "unsupported"]
+
+
+def unsupported(system) -> str | None:
+    """None if the count applies to ``system``, else the reason it does not: the element set
+    of the compiled kernel (:func:`workbench.mstmm.kernel.unsupported`), whose members all
+    have an exact dynamic stiffness here; active feedback makes a structure
+    non-conservative (non-symmetric D), where the count does not hold."""
+    return _kernel_unsupported(system)
+
+
+# --------------------------------------------------------------------------- one beam
+def _rod(stiff: float, inertia: float, length: float, w: float) -> tuple[float, float, int]:
+    """Exact dynamic stiffness of a uniform rod (stiff u'' + inertia w^2 u = 0) at ``w``
+    [rad/s]: d11 = d22, d12 and the clamped-clamped count. With z = w L sqrt(inertia /
+    stiff): D = stiff z / (L sin z) [[cos z, -1], [-1, cos z]]; clamped frequencies at
+    z = n pi. Below z = 1e-4 the static value with its first correction (the
+    consistent-mass rod: -w^2 inertia L [[2, 1], [1, 2]] / 6)."""
+    z = w * length * math.sqrt(inertia / stiff)
+    if z < 1e-4:
+        a, b = stiff / length, inertia * length * w * w / 6
+        return a - 2 * b, -a - b, 0
+    f = stiff * z / (length * math.sin(z))
+    return f * math.cos(z), -f, int(z // math.pi)
+
+
+def _bending(EI: float, m: float, length: float, w: float) -> tuple[list[float], int]:
+    """Exact dynamic stiffness of a uniform Euler-Bernoulli beam on (w1, w1', w2, w2') at
+    ``w`` [rad/s], as its six distinct entries (f11, f12, f13, f14, f22, f24) of
+
+        [[ f11,  f12, -f13,  f14],
+         [ f12,  f22, -f14,  f24],
+         [-f13, -f14,  f11, -f12],
+         [ f14,  f24, -f12,  f22]]     (_BENDING),
+
+    and the number of its clamped-clamped frequencies below ``w``. With beta^4 = m w^2 / EI,
+    lambda = beta L, c, s = cos, sin lambda, ch, sh = cosh, sinh lambda and delta = 1 - c ch:
+    f11 = EI beta^3 (c sh + s ch) / delta, f12 = EI beta^2 s sh / delta, f13 = EI beta^3 (s +
+    sh) / delta, f14 = EI beta^2 (ch - c) / delta, f22 = EI beta (s ch - c sh) / delta, f24 =
+    EI beta (sh - s) / delta (e.g. Banerjee, Comput. Struct. 63 (1997) 101), each divided
+    through by cosh lambda here so that they stay finite for any lambda. Below lambda = 1e-2
+    the frame element's K - w^2 M (consistent mass), which agrees with them to O(lambda^8).
+    The clamped count is Wittrick & Williams' j = i - (1 - (-1)^i sgn(1 - c ch)) / 2,
+    i = floor(lambda / pi) (roots of c ch = 1: lambda = 4.730, 7.853, 10.996, ...)."""
+    L = length
+    lam = (m * w * w / EI) ** 0.25 * L
+    if lam < 1e-2:
+        w2, ml = w * w, m * L / 420
+        return [12 * EI / L ** 3 - w2 * 156 * ml, 6 * EI / L ** 2 - w2 * 22 * ml * L,
+                12 * EI / L ** 3 + w2 * 54 * ml, 6 * EI / L ** 2 + w2 * 13 * ml * L,
+                4 * EI / L - w2 * 4 * ml * L * L, 2 * EI / L + w2 * 3 * ml * L * L], 0
+    b = lam / L
+    s, c = math.sin(lam), math.cos(lam)
+    e2 = math.exp(-2 * lam)
+    t = 2 * math.sqrt(e2) / (1 + e2)               # 1 / cosh
+    th = (1 - e2) / (1 + e2)                       # tanh
+    g = EI / (t - c)                               # EI cosh / (1 - cos cosh)
+    f = [g * b ** 3 * (c * th + s), g * b * b * s * th, g * b ** 3 * (s * t + th),
+         g * b * b * (1 - c * t), g * b * (s - c * th), g * b * (th - s * t)]
+    i = int(lam // math.pi)
+    one_minus = 1.0 - c / t                        # 1 - cos cosh
+    sg = (one_minus > 0) - (one_minus < 0)
+    return f, i - (1 - (1 - 2 * (i % 2)) * sg) // 2
+
+
+#: the bending matrix (_bending) as (row, column) -> (index into f, sign)
+_BENDING = [[(0, 1), (1, 1), (2, -1), (3, 1)], [(1, 1), (4, 1), (3, -1), (5, 1)],
+            [(2, -1), (3, -1), (0, 1), (1, -1)], [(3, 1), (5, 1), (1, -1), (4, 1)]]
+_IY = [1, 5, 7, 11]                      # x-y plane: (v, theta_z = v')
+_IZ = [2, 4, 8, 10]                      # x-z plane: (w, -theta_y = w')
+_IZ_SIGN = [1, -1, 1, -1]
+#: number of distinct entries of a beam's 12x12 dynamic stiffness (_beam_values)
+_N_VALUES = 16
+
+
+def _beam_patterns() -> np.ndarray:
+    """(16, 12, 12): the beam's dynamic stiffness is sum_e value_e * pattern_e (_beam_values
+    order: axial d11, d12, torsion d11, d12, the x-y bending f's, the x-z bending f's)."""
+    E = np.zeros((_N_VALUES, 12, 12))
+    for base, (i0, i1) in ((0, (0, 6)), (2, (3, 9))):
+        E[base, i0, i0] = E[base, i1, i1] = 1
+        E[base + 1, i0, i1] = E[base + 1, i1, i0] = 1
+    for base, idx, sg in ((4, _IY, [1, 1, 1, 1]), (10, _IZ, _IZ_SIGN)):
+        for a in range(4):
+            for b in range(4):
+                e, sign = _BENDING[a][b]
+                E[base + e, idx[a], idx[b]] += sign * sg[a] * sg[b]
+    return E
+
+
+_PATTERNS = _beam_patterns()
+
+
+def _beam_values(beam: Beam, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(N, 16) distinct entries of the beam's exact dynamic stiffness at ``w`` [rad/s] (the
+    coefficients of _PATTERNS) and the (N,) clamped counts J0 (scalar arithmetic: a few
+    points per call, where numpy's per-call cost would dominate)."""
+    L, m = beam.length, beam.mass_per_length
+    vals = np.empty((w.size, _N_VALUES))
+    j0 = np.empty(w.size, int)
+    for k, wk in enumerate(w.tolist()):
+        a11, a12, ja = _rod(beam.EA, m, L, wk)
+        t11, t12, jt = _rod(beam.GJ, beam.polar_inertia_per_length, L, wk)
+        fy, jy = _bending(beam.EIz, m, L, wk)
+        fz, jz = _bending(beam.EIy, m, L, wk)
+        vals[k] = [a11, a12, t11, t12, *fy, *fz]
+        j0[k] = ja + jt + jy + jz
+    return vals, j0
+
+
+def beam_dynamic_stiffness(beam: Beam, omega) -> np.ndarray:
+    """Exact dynamic stiffness of ``beam`` at ``omega`` [rad/s] (a number: 12x12; an array:
+    (N, 12, 12)) on the DOFs of :func:`~workbench.mstmm.fem.beam_element` (u, v, w, theta_x,
+    theta_y, theta_z at the input end, then the output end; theta_z = v', theta_y = -w'),
+    [N/m, N, N m/rad]."""
+    v = _beam_values(beam, np.atleast_1d(np.asarray(omega, float)))[0]
+    D = np.tensordot(v, _PATTERNS, axes=1)
+    return D[0] if np.ndim(omega) == 0 else D
+
+
+def clamped_beam_count(beam: Beam, omega):
+    """J0 of ``beam``: its natural frequencies below ``omega`` [rad/s] with both ends clamped
+    (axial, torsional and the two bending families); an int, or an int array for an array."""
+    j = _beam_values(beam, np.atleast_1d(np.asarray(omega, float)))[1]
+    return int(j[0]) if np.ndim(omega) == 0 else j
+
+
+# --------------------------------------------------------------------------- the structure
+class DynamicStiffness:
+    """D(omega) of a structure on its independent nodal DOFs, and the count J(omega).
+
+    Built once per system (:func:`dynamic_stiffness` caches it on the system, as the
+    compiled kernel is); evaluating costs one 12x12 matrix per beam, a congruence onto the
+    nodal DOFs and one symmetric indefinite factorisation (LAPACK dsytrf, Bunch-Kaufman).
+    """
+
+    def __init__(self, system: Tree) -> None:
+        why = unsupported(system)
+        if why is not None:
+            raise ParameterError(f"mode count: {why}")
+        from .fem import assemble
+
+        parts = assemble(system, 1, mesh_beams=False)
+        self.K, self.M = 0.5 * (parts.K + parts.K.T), 0.5 * (parts.M + parts.M.T)
+        self.beams = parts.beams
+        self.n_dof = n = self.K.shape[0]
+        # D(omega) = sum_k c_k(omega) G_k with c = [1, -omega^2, the beams' entries]: one
+        # product per call, the congruences P^T pattern P done here once
+        G = [self.K.ravel(), self.M.ravel()]
+        for _, P in self.beams:
+            G.extend((P.T @ E @ P).ravel() for E in _PATTERNS)
+        self._G = np.array(G).reshape(len(G), n * n)
+
+    def matrix(self, omega) -> tuple[np.ndarray, np.ndarray]:
+        """(D(omega) on the nodal DOFs, J0(omega)) at ``omega`` [rad/s], stacked over an array
+        ((N, n_dof, n_dof), (N,)) or for a number (n_dof x n_dof, int)."""
+        w = np.atleast_1d(np.asarray(omega, float))
+        coef = [np.ones_like(w)[:, None], -(w * w)[:, None]]
+        j0 = np.zeros(w.size, int)
+        for beam, _ in self.beams:
+            v, j = _beam_values(beam, w)
+            coef.append(v)
+            j0 += j
+        D = (np.concatenate(coef, axis=1) @ self._G).reshape(w.size, self.n_dof, self.n_dof)
+        return (D[0], int(j0[0])) if np.ndim(omega) == 0 else (D, j0)
+
+    def counts_below(self, f_hz) -> np.ndarray:
+        """J at every frequency of ``f_hz`` [Hz] (array of ints): the number of natural
+        frequencies strictly below it (a multiple one counted with its multiplicity;
+        rigid-body modes at 0 Hz counted for f > 0).
+
+        Raises ParameterError where D(omega) is singular to working precision (a frequency
+        on a natural frequency) or not finite (on a clamped-member frequency, a pole of
+        D): the count there is not decided (:meth:`counts_near` moves such points)."""
+        f = self._check(f_hz)
+        out, why = self._counts(f)
+        if why:
+            raise ParameterError(f"mode count: {why[0]}")
+        return out
+
+    def counts_near(self, f_hz, rel: float = 1e-10) -> tuple[np.ndarray, np.ndarray]:
+        """(points, J there): J at each frequency of ``f_hz`` [Hz], or, where it is not decided
+        there (on a natural or a clamped-member frequency), at the nearest of the points
+        f (1 +- rel 4^k), k = 0..7, where it is (the moved points are returned). J is -1 at
+        a point where none of those is decided."""
+        f = self._check(f_hz).copy()
+        out, _ = self._counts(f)
+        for i in np.nonzero(out < 0)[0]:
+            for k in range(8):
+                tries = f[i] * (1 + rel * 4 ** k * np.array([1.0, -1.0]))
+                c, _ = self._counts(tries)
+                hit = np.nonzero(c >= 0)[0]
+                if hit.size:
+                    f[i], out[i] = tries[hit[0]], c[hit[0]]
+                    break
+        return f, out
+
+    def _check(self, f_hz) -> np.ndarray:
+        f = np.atleast_1d(np.asarray(f_hz, float))
+        if not np.all(np.isfinite(f) & (f >= 0)):
+            raise ParameterError(f"mode count: frequencies must be finite and >= 0 Hz, got {f_hz!r}")
+        return f
+
+    def _counts(self, f: np.ndarray) -> tuple[np.ndarray, list[str]]:
+        """J at ``f`` [Hz], -1 where undecided, and the reasons."""
+        out = np.zeros(f.size, int)
+        why: list[str] = []
+        pos = np.nonzero(f > 0)[0]
+        if pos.size:
+            with np.errstate(all="ignore"):
+                D, j0 = self.matrix(2 * np.pi * f[pos])
+                scale = np.abs(D).max(axis=(1, 2)) if self.n_dof else np.zeros(pos.size)  # NaN / inf: not finite
+            for k, i in enumerate(pos):
+                neg = _negative_eigenvalues(D[k], scale[k]) if np.isfinite(scale[k]) else -2
+                if neg < 0:
+                    out[i] = -1
+                    why.append(f"D(omega) is singular to working precision at {f[i]:.17g} Hz (a natural "
+                               f"frequency)" if neg == -1 else
+                               f"D(omega) is not finite at {f[i]:.17g} Hz (a clamped-member frequency)")
+                    continue
+                out[i] = j0[k] + neg
+        return out, why
+
+    def count_below(self, f_hz: float) -> int:
+        """J at one frequency [Hz] (:meth:`counts_below`)."""
+        return int(self.counts_below(float(f_hz))[0])
+
+
+def _negative_eigenvalues(D: np.ndarray, scale: float) -> int:
+    """Number of negative eigenvalues of the symmetric D (largest entry ``scale``) from its
+    Bunch-Kaufman LDL^T (Sylvester's law of inertia: those of the block-diagonal factor);
+    -1 where a pivot block is within rounding of singular relative to ``scale``: the
+    inertia is not decided there."""
+    n = D.shape[0]
+    if n == 0:
+        return 0
+    ldu, ipiv, info = lapack.dsytrf(D, lower=1, lwork=32 * n)
+    if info < 0:
+        raise RuntimeError(f"mode count: dsytrf rejected argument {-info}")
+    tol = 64 * n * np.finfo(float).eps * scale
+    d = ldu.diagonal()
+    if ipiv.min() > 0:                               # 1x1 pivots only (the common case)
+        return -1 if np.abs(d).min() <= tol else int(np.count_nonzero(d < 0))
+    one = ipiv > 0                                   # 2x2 blocks: two equal negative entries
+    neg = int(np.count_nonzero(d[one] < 0))
+    small = bool(np.any(np.abs(d[one]) <= tol))
+    for k in np.nonzero(~one)[0][::2]:               # first rows of the 2x2 blocks, in order
+        a, b, c = d[k], ldu[k + 1, k], d[k + 1]
+        det, tr = a * c - b * b, a + c
+        small |= abs(det) <= tol * (abs(a) + abs(c) + abs(b))
+        neg += 1 if det < 0 else (2 if tr < 0 else 0)
+    return -1 if small else neg
+
+
+def dynamic_stiffness(system: Tree, fingerprint: tuple | None = None) -> DynamicStiffness:
+    """The :class:`DynamicStiffness` of ``system``, cached on it (elements are not to be
+    changed after first use; a changed element gets a new one, keyed as the compiled
+    kernel is; ``fingerprint``: that key if the caller has it)."""
+    from .kernel import _fingerprint
+
+    key = _fingerprint(system) if fingerprint is None else fingerprint
+    cache = system.__dict__.setdefault("_dyn_stiffness", {})
+    ds = cache.get(key)
+    if ds is None:
+        ds = DynamicStiffness(system)
+        cache.clear()
+        cache[key] = ds
+    return ds
+
+
+def mode_count(system: Tree, f_lo: float, f_hi: float) -> int:
+    """Number of natural frequencies of ``system`` in [f_lo, f_hi) Hz (with multiplicity),
+    proven by the Wittrick-Williams count J(f_hi) - J(f_lo); with f_lo = 0 the rigid-body
+    modes are included. ParameterError if the count does not apply (:func:`unsupported`)
+    or an edge lies on a natural frequency to working precision."""
+    if not (math.isfinite(f_lo) and math.isfinite(f_hi) and 0 <= f_lo < f_hi):
+        raise ParameterError(f"mode count: need 0 <= f_lo < f_hi (finite), got f_lo={f_lo!r}, f_hi={f_hi!r}")
+    ds = dynamic_stiffness(system)
+    return ds.count_below(float(f_hi)) - ds.count_below(float(f_lo))
