@@ -6,12 +6,16 @@ M and K assembled, dense generalized eigensolver); its mesh is refined until its
 frequencies agree with MSTMM within 0.1 %, then both are timed (best of several runs).
 Also timed: the FE route with a converged mesh (32 beam elements).
 
-Side by side, in this process, on the case's 400-point scan of 5-150 Hz (and a 150-point
-scan): the earlier MSTMM route (``method="scalar"``: scipy brentq and a zoom per bracket),
-the numpy-batched one (``method="batched"``) and the compiled one (``method="compiled"``,
-the default: det U_bar by the C kernel of workbench/mstmm/kernel.py, vectorised refinement).
-The compiled kernel is generic (compiled once per machine, not per system); its cost is
-printed three ways:
+Side by side, in this process, on the case's 400-point scan of 5-150 Hz: the earlier MSTMM
+route (``method="scalar"``: scipy brentq and a zoom per bracket), the numpy-batched one
+(``method="batched"``) and the compiled one (``method="compiled"``: det U_bar by the C kernel of
+workbench/mstmm/kernel.py, vectorised refinement), all without the mode count
+(``count=False``: the 400-point scan and the searches for hidden roots are what guards
+against a missed mode); then the default route (``solve_frequencies(tree, lo, hi)``): the
+Wittrick-Williams count of workbench/mstmm/count.py gives the number of modes in the band
+first, the compiled scan runs on 4 points per mode + 8, and the roots must match the count
+(FrequencyResult.complete: proven, not hoped). The compiled kernel is generic (compiled once
+per machine, not per system); the default route's cost is printed three ways:
 
 * cold: the first call in a fresh process with an empty kernel cache (compiling the C
   library included), in a child process;
@@ -51,19 +55,19 @@ from cases.simu_mstmm import build
 from workbench.mstmm import solve_frequencies
 tree = build()
 t1 = time.perf_counter()
-res = solve_frequencies(tree, {lo!r}, {hi!r}, n_grid=400, method="compiled")
+res = solve_frequencies(tree, {lo!r}, {hi!r}, method="compiled")
 t2 = time.perf_counter()
 print(t2 - t1, res.frequencies.size)
 """
 
 
-def time_route(tree, n_grid: int, method: str, repeat: int) -> tuple[np.ndarray, float, int]:
-    """First N_MODES frequencies [Hz], best wall time [s] and number of roots of one MSTMM route."""
+def time_route(tree, n_grid: int | None, method: str, repeat: int, count) -> tuple[np.ndarray, float, object]:
+    """First N_MODES frequencies [Hz], best wall time [s] and the result of one MSTMM route."""
     best, res = np.inf, None
     for _ in range(repeat):
-        res = solve_frequencies(tree, BAND_HZ[0], F_HI, n_grid=n_grid, method=method)
+        res = solve_frequencies(tree, BAND_HZ[0], F_HI, n_grid=n_grid, method=method, count=count)
         best = min(best, res.seconds)
-    return res.frequencies[:N_MODES], best, res.frequencies.size
+    return res.frequencies[:N_MODES], best, res
 
 
 def first_call(cache: str) -> float:
@@ -81,33 +85,37 @@ def main() -> None:
         t_cold = first_call(cache)
         t_disk = first_call(cache)
     rows = []
-    for n_grid, method, rep in ((400, "scalar", 3), (400, "batched", 5), (400, "compiled", 30),
-                                (150, "scalar", 3), (150, "batched", 5), (150, "compiled", 30)):
-        f, t, nr = time_route(tree, n_grid, method, rep)
+    for n_grid, method, rep, count in ((400, "scalar", 3, False), (400, "batched", 5, False),
+                                       (400, "compiled", 30, False), (None, "compiled", 50, "auto")):
+        f, t, res = time_route(tree, n_grid, method, rep, count)
         label = {"scalar": "earlier (scalar)", "batched": "numpy batched", "compiled": "compiled, warm"}[method]
-        rows.append((f"MSTMM {label}, {n_grid}-point scan 5-{F_HI:g} Hz", t, f, method, n_grid))
+        if count:
+            name = f"MSTMM default: count + {res.grid.size}-point compiled scan, warm"
+            if res.complete is not True:
+                raise RuntimeError(f"the default route's roots do not match the count ({res.mode_count})")
+        else:
+            name = f"MSTMM {label}, {n_grid}-point scan, no count"
+        rows.append((name, t, f))
     f_ref = rows[1][2]
     n_eq = equal_accuracy_mesh(tree, f_ref)
     f_eq, t_eq = time_fe(tree, n_eq, repeat=30)
     f_32, t_32 = time_fe(tree, 32, repeat=5)
-    f_c = rows[2][2]
-    rows.insert(3, ("MSTMM compiled, disk-cached (2nd process, 1st call)", t_disk, f_c, "compiled", 400))
-    rows.insert(3, ("MSTMM compiled, cold (1st process, compile included)", t_cold, f_c, "compiled", 400))
+    f_d = rows[3][2]
+    rows.append(("MSTMM default, cold (1st process, compile included)", t_cold, f_d))
+    rows.append(("MSTMM default, disk-cached (2nd process, 1st call)", t_disk, f_d))
     print("SIMU tree, first six natural frequencies (one BLAS thread, best of several runs)")
-    print(f"{'route':54s} {'time [ms]':>10s} {'max |f/f_ref - 1|':>18s} {'FE(0.1%)/t':>11s} {'FE(conv)/t':>11s}")
-    for name, t, f, _, _ in rows:
-        print(f"{name:54s} {1e3 * t:10.3f} {np.max(np.abs(f / f_ref - 1)):18.1e} {t_eq / t:11.3g} {t_32 / t:11.3g}")
-    print(f"{f'FE, {n_eq} beam element(s) (equal accuracy, 0.1 %)':54s} {1e3 * t_eq:10.3f} "
+    print(f"{'route':56s} {'time [ms]':>10s} {'max |f/f_ref - 1|':>18s} {'FE(0.1%)/t':>11s} {'FE(conv)/t':>11s}")
+    for name, t, f in rows:
+        print(f"{name:56s} {1e3 * t:10.3f} {np.max(np.abs(f / f_ref - 1)):18.1e} {t_eq / t:11.3g} {t_32 / t:11.3g}")
+    print(f"{f'FE, {n_eq} beam element(s) (equal accuracy, 0.1 %)':56s} {1e3 * t_eq:10.3f} "
           f"{np.max(np.abs(f_eq / f_ref - 1)):18.1e}")
-    print(f"{'FE, 32 beam elements (converged)':54s} {1e3 * t_32:10.3f} {np.max(np.abs(f_32 / f_ref - 1)):18.1e}")
+    print(f"{'FE, 32 beam elements (converged)':56s} {1e3 * t_32:10.3f} {np.max(np.abs(f_32 / f_ref - 1)):18.1e}")
     print("(f_ref: the numpy-batched route, 400 points)")
-    for n_grid in (400, 150):
-        ts = {m: t for name, t, _, m, g in rows if g == n_grid and "cold" not in name and "disk" not in name}
-        print(f"speed-up compiled (warm) / numpy batched, {n_grid}-point scan: {ts['batched'] / ts['compiled']:.3g}x; "
-              f"/ earlier route: {ts['scalar'] / ts['compiled']:.3g}x")
-    t_c = rows[2][1]
-    print(f"ratio t_FE(0.1 %) / t_MSTMM (compiled, warm, 400 points): {t_eq / t_c:.3g}   (target >= 1; paper: 169.9)")
-    print(f"ratio t_FE(converged) / t_MSTMM (compiled, warm, 400 points): {t_32 / t_c:.3g}   (target >= 10)")
+    t_s, t_b, t_c, t_d = (rows[k][1] for k in range(4))
+    print(f"speed-up default / compiled 400-point scan without the count: {t_c / t_d:.3g}x; / numpy batched: "
+          f"{t_b / t_d:.3g}x; / earlier route: {t_s / t_d:.3g}x")
+    print(f"ratio t_FE(0.1 %) / t_MSTMM (default, warm): {t_eq / t_d:.3g}   (target >= 1; paper: 169.9)")
+    print(f"ratio t_FE(converged) / t_MSTMM (default, warm): {t_32 / t_d:.3g}   (target >= 10)")
 
 
 if __name__ == "__main__":

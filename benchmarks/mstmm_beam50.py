@@ -11,7 +11,9 @@ their error falls only as h^2, which sets the mesh).
 Side by side in this process: the earlier MSTMM route (``method="scalar"``), the numpy-batched
 one and the compiled one (``method="compiled"``, the default; warm: the C kernel is generic,
 compiled once per machine, see benchmarks/mstmm.py for its cold and disk-cached first calls),
-on the same scan (1 Hz to F_HI, N_GRID points).
+on the same scan (1 Hz to F_HI, N_GRID points) without the mode count, and the default route
+(the Wittrick-Williams count first, then a scan of 4 points per counted mode + 8, the roots
+checked against the count).
 
 Run: .venv/bin/python benchmarks/mstmm_beam50.py (BLAS pinned to one thread).
 """
@@ -31,6 +33,7 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from workbench.mstmm import Beam, Hinge, RigidBodyElement, Tree, fe_model, solve_frequencies  # noqa: E402
+from workbench.mstmm.frequencies import COUNT_GRID_PER_MODE  # noqa: E402
 
 N_MODES = 50
 F_HI = 10500.0          # Hz, a band that holds the first 50 modes
@@ -49,11 +52,13 @@ def build() -> Tree:
                 [("arm_a", "hub", 0), ("arm_b", "hub", 1), ("hub", "mount")], start="free", end="clamped")
 
 
-def time_mstmm(tree: Tree, method: str, repeat: int):
+def time_mstmm(tree: Tree, method: str, repeat: int, n_grid: int | None = N_GRID, count="auto"):
     best, res = np.inf, None
     for _ in range(repeat):
-        res = solve_frequencies(tree, 1.0, F_HI, n_grid=N_GRID, method=method)
+        res = solve_frequencies(tree, 1.0, F_HI, n_grid=n_grid, method=method, count=count)
         best = min(best, res.seconds)
+    if count and res.complete is not True:
+        raise RuntimeError(f"the roots do not match the Wittrick-Williams count ({res.mode_count})")
     if res.frequencies.size < N_MODES:
         raise RuntimeError(f"only {res.frequencies.size} modes below {F_HI} Hz")
     return res.frequencies[:N_MODES], best
@@ -70,11 +75,14 @@ def time_fe(tree: Tree, n_el: int, repeat: int):
 
 def main() -> None:
     tree = build()
-    f_s, t_s = time_mstmm(tree, "scalar", 1)
-    f_b, t_b = time_mstmm(tree, "batched", 3)
-    f_k, t_k = time_mstmm(tree, "compiled", 10)
-    rows = [("MSTMM earlier (scalar)", t_s, f_s), ("MSTMM numpy batched", t_b, f_b),
-            ("MSTMM compiled (warm)", t_k, f_k)]
+    f_s, t_s = time_mstmm(tree, "scalar", 1, count=False)
+    f_b, t_b = time_mstmm(tree, "batched", 3, count=False)
+    f_k, t_k = time_mstmm(tree, "compiled", 10, count=False)
+    f_d, t_d = time_mstmm(tree, "compiled", 10, n_grid=None)
+    n_d = COUNT_GRID_PER_MODE * N_MODES + 8
+    rows = [(f"MSTMM earlier (scalar), {N_GRID} points", t_s, f_s), (f"MSTMM numpy batched, {N_GRID} points", t_b, f_b),
+            (f"MSTMM compiled (warm), {N_GRID} points", t_k, f_k),
+            (f"MSTMM default: count + ~{n_d} points (warm)", t_d, f_d)]
     n_eq = None
     for n in MESHES:
         f, _ = fe_model(tree, n).frequencies(N_MODES), None
@@ -94,8 +102,10 @@ def main() -> None:
     print(f"{'route':44s} {'time [ms]':>10s} {'max |f/f_MSTMM - 1|':>20s} {'t_FE(0.1%)/t':>13s}")
     for name, t, f in rows:
         print(f"{name:44s} {1e3 * t:10.1f} {np.max(np.abs(f / f_b - 1)):20.1e} {t_eq / t:13.3g}")
-    print(f"speed-up batched / earlier MSTMM route: {t_s / t_b:.3g}x; compiled / batched: {t_b / t_k:.3g}x")
-    print(f"ratio t_FE(0.1 %) / t_MSTMM (batched): {t_eq / t_b:.3g}; (compiled): {t_eq / t_k:.3g}")
+    print(f"speed-up batched / earlier MSTMM route: {t_s / t_b:.3g}x; compiled / batched: {t_b / t_k:.3g}x; "
+          f"default (count) / compiled {N_GRID} points: {t_k / t_d:.3g}x")
+    print(f"ratio t_FE(0.1 %) / t_MSTMM (batched): {t_eq / t_b:.3g}; (compiled): {t_eq / t_k:.3g}; "
+          f"(default): {t_eq / t_d:.3g}")
 
 
 if __name__ == "__main__":

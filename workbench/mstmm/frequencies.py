@@ -310,7 +310,8 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int | None = Non
     # the band is closed: scan one cell beyond each edge (not below 0) so that a root on an
     # edge is bracketed inside the scan, then keep the roots within EDGE_RTOL of the band
     step = grid[1] - grid[0]
-    lo_ext = [max(f_lo - step, 0.0)] if f_lo > 0 else []
+    # (not down to 0 Hz itself, where the rigid-body nullity would be computed for nothing)
+    lo_ext = [max(f_lo - step, 0.5 * f_lo)] if f_lo > 0 else []
     scan = np.concatenate([lo_ext, grid, [f_hi + step]])
     for f_p in _absorber_frequencies(system):
         # a scan point on an absorber's own frequency is on a pole of det (an infinite
@@ -323,7 +324,7 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int | None = Non
         # spread over the scan, as the batched route sets it from the whole grid, not from
         # the first root it tests (a row scaling taken at a root hides its vanishing
         # singular values: review-mstmm, a triple root on a grid point listed once)
-        ev.rowscale_from = scan[np.unique(np.linspace(0, scan.size - 1, 33).round().astype(int))]
+        ev.rowscale_from = scan
         kev = _KernelEvaluator(kern, ev)
     fev = kev if route == "compiled" else ev
 
@@ -366,21 +367,19 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int | None = Non
     else:
         roots = _merge(roots, xtol)
         complete = _count_agrees(counter, roots, edges)
-        if not complete and route == "compiled":
-            # the lean scan's roots do not match the count: the full scan (order tests)
-            roots, poles, _, searches = find(scan, step)
-            roots = _merge(roots, xtol)
-            complete = _count_agrees(counter, roots, edges)
-        if not complete:
+        if not complete and route != "compiled":
             roots = _merge(roots + searches(f_lo, f_hi), xtol)
             complete = _count_agrees(counter, roots, edges)
         if not complete:
+            # the cells whose roots differ from their own count, scanned again with every test
+            # and search (the lean compiled scan's roots stand where they match)
             def cell(lo: float, hi: float) -> list[Root]:
                 q = np.linspace(lo, hi, COUNT_CELL_POINTS)
                 found, _, _, more = find(q, float(q[1] - q[0]))
                 return _merge(found + more(lo, hi), xtol)
 
-            cells = np.concatenate([[edges[0][0]], scan[(scan > edges[0][0]) & (scan < edges[1][0])],
+            gap = 1e-3 * step                  # no sliver cells at the count's edges (f_lo (1 - 1e-9) ...)
+            cells = np.concatenate([[edges[0][0]], scan[(scan > edges[0][0] + gap) & (scan < edges[1][0] - gap)],
                                     [edges[1][0]]])
             roots, complete = _refine_by_count(counter, cell, roots, cells, xtol)
         if not complete:
@@ -542,14 +541,15 @@ class _Evaluator:
         if self._rm is None:
             self._rm = system.reduced_matrix
         self.rowscale = None
-        #: frequencies [Hz] to take the fixed row scaling from on first use (else the first call's)
+        #: frequencies [Hz] to take the fixed row scaling from on first use (33 spread over them;
+        #: else the first call's)
         self.rowscale_from: np.ndarray | None = None
         self.calls = 0
 
     def matrices(self, f: np.ndarray, flag: bool = False):
         if self.rowscale is None and self.rowscale_from is not None:
             pts, self.rowscale_from = self.rowscale_from, None
-            self.matrices(pts, flag=True)
+            self.matrices(pts[np.unique(np.linspace(0, pts.size - 1, 33).round().astype(int))], flag=True)
         A, logscale = self._rm(2 * np.pi * np.asarray(f, float))
         if np.iscomplexobj(A):
             if np.max(np.abs(A.imag)) > 0:
@@ -654,11 +654,11 @@ def _count_agrees(counter, roots: list[Root], edges) -> bool:
     changes sign there and |det| has dropped by ROOT_DROP: not a pole)."""
     (a, ja), (b, jb) = edges
     inside = [r for r in roots if a <= r.frequency < b]
+    if _matches(inside, jb - ja):
+        return True
     if sum(r.multiplicity for r in inside) != jb - ja:
         return False
     check = [i for i, r in enumerate(inside) if r.how not in _SIGN_CHANGE or r.multiplicity != 1]
-    if not check:
-        return True
     f = np.array([a] + [r.frequency for r in inside] + [b])
     mid = 0.5 * (f[:-1] + f[1:])
     need = sorted({i for k in check for i in (k, k + 1)})     # the midpoints beside each root checked
@@ -670,6 +670,16 @@ def _count_agrees(counter, roots: list[Root], edges) -> bool:
             return False
         js.update(zip(need, (int(j) for j in jm)))
     return all(js[k + 1] - js[k] == inside[k].multiplicity for k in check)
+
+
+def _matches(roots: list[Root], want: int) -> bool:
+    """True if ``roots`` (those of one interval) are proven to be its ``want`` natural
+    frequencies without a count between them: their multiplicities add up to ``want`` and
+    there is at most one of them, or all are simple sign-change roots (zeros of odd order,
+    so each exactly simple when the total matches)."""
+    if sum(r.multiplicity for r in roots) != want:
+        return False
+    return len(roots) < 2 or all(r.how in _SIGN_CHANGE and r.multiplicity == 1 for r in roots)
 
 
 def _refine_by_count(counter, cell, roots: list[Root], pts: np.ndarray, xtol: float,
@@ -689,7 +699,7 @@ def _refine_by_count(counter, cell, roots: list[Root], pts: np.ndarray, xtol: fl
     for c in range(pts.size - 1):
         lo, hi, want = float(pts[c]), float(pts[c + 1]), int(js[c + 1] - js[c])
         have = [r for r in roots if lo <= r.frequency < hi]
-        if sum(r.multiplicity for r in have) == want and (len(have) < 2 or depth >= COUNT_MAX_DEPTH):
+        if _matches(have, want) or (depth >= COUNT_MAX_DEPTH and sum(r.multiplicity for r in have) == want):
             out += have
             continue
         if hi - lo <= 1e3 * xtol * max(hi, 1.0):
@@ -872,7 +882,7 @@ def _scan_compiled(ev: _KernelEvaluator, grid: np.ndarray, xtol: float, order: _
             w = zb[idx] - za[idx]
             h = PARITY_STEP * np.maximum(r, w)
             probes = [order.probes(float(x)) for x in r]
-            tp = np.concatenate([np.r_[x, x - hh, x + hh, pr] for x, hh, pr in zip(r, h, probes)])
+            tp = np.array([v for x, hh, pr in zip(r.tolist(), h.tolist(), probes) for v in (x, x - hh, x + hh, *pr)])
             t_sgn, t_ld, _, _ = ev.full(tp, flag=True)
             j = 0
             for m, i in enumerate(idx):
@@ -907,7 +917,7 @@ def _scan_compiled(ev: _KernelEvaluator, grid: np.ndarray, xtol: float, order: _
             bad = [(float(x), float(y)) for x, y, k in zip(a0, b0, its) if k < 0]
             raise RuntimeError(f"natural_frequencies: Brent did not converge in the brackets {bad} Hz")
         probes = [order.probes(float(x)) for x in r]
-        tp = np.concatenate([np.r_[x, pr] for x, pr in zip(r, probes)])
+        tp = np.array([v for x, pr in zip(r.tolist(), probes) for v in (x, *pr)])
         _, t_ld, _, _ = ev.full(tp, flag=True)
         j = 0
         for m in range(r.size):
