@@ -134,6 +134,35 @@ def test_codegen_gives_the_same_step():
     assert np.allclose(sa.U, sc.U, rtol=1e-7, atol=1e-9)
 
 
+def test_codegen_honours_workbench_no_jit(monkeypatch):
+    """WORKBENCH_NO_JIT disables every compilation (issue 15): the MPC then runs CasADi's own
+    functions, with the same plan as the compiled step (test_codegen_gives_the_same_step)."""
+    import shutil
+    if shutil.which("gcc") is None:
+        pytest.skip("no C compiler")
+    x0 = np.array([1e-2, -0.2])
+    compiled, _ = _bilinear_mpc(codegen=True, solver="daqp")
+    monkeypatch.setenv("WORKBENCH_NO_JIT", "1")
+    plain, _ = _bilinear_mpc(codegen=True, solver="daqp")
+    assert compiled.codegen_used and not plain.codegen_used
+    assert np.allclose(plain.solve(x0).U, compiled.solve(x0).U, rtol=1e-7, atol=1e-9)
+
+
+def test_codegen_does_not_change_the_working_directory(monkeypatch, tmp_path):
+    """The generated C goes into the MPC's own temporary folder: the process's working
+    directory (shared with every thread) is never changed, and nothing is written into it."""
+    import os
+    import shutil
+    if shutil.which("gcc") is None:
+        pytest.skip("no C compiler")
+    monkeypatch.chdir(tmp_path)
+    seen = []
+    real = os.chdir
+    monkeypatch.setattr(os, "chdir", lambda d: (seen.append(d), real(d)))
+    mpc, _ = _bilinear_mpc(codegen=True)
+    assert mpc.codegen_used and seen == [] and list(tmp_path.iterdir()) == []
+
+
 def test_fallback_respects_the_rate_limit():
     # a solver stopped after one iteration fails; from 1.5 A with 0.1 A/step the safe 0 A is
     # approached as fast as the rate limit allows, not jumped to
@@ -298,3 +327,23 @@ def test_shape_errors_name_the_argument():
     mpc = ShootingMPC(f, stage, horizon=5, u_min=0, u_max=1)
     with pytest.raises(ValueError, match="no parameters"):
         mpc.solve(np.zeros(2), p=[1.0])
+
+
+def test_hard_constraint_tolerance_is_per_constraint():
+    """g_tol scales with each constraint's own bounds (review): a position limit of 1 mm
+    beside a 100 N force limit was judged on the 100 N scale, so a violation of 5 % of the
+    1 mm limit passed as within g_tol. Hand computation: max over constraints and steps of
+    max(g_min - g, g - g_max, 0) / max(1, |bounds|)."""
+    x, i = ca.SX.sym("x", 2), ca.SX.sym("i")
+    g = ca.Function("g", [x, i], [ca.vertcat(x[0], 1e4 * x[0])])      # [m], [N]
+    mpc, f = _bilinear_mpc(constraint=g, g_min=[-1e-3, -100.0], g_max=[1e-3, 100.0])
+    x0 = np.array([1.05e-3, 0.0])                                     # 5e-5 m over the 1 mm limit
+    U = np.zeros(mpc.nu * mpc.N)
+    G = mpc.constraint_values(x0, U)
+    V = np.maximum(np.array([-1e-3, -100.0]) - G, G - np.array([1e-3, 100.0]))
+    v_abs, v_scaled = mpc._violations(x0, U)
+    assert v_abs == pytest.approx(max(0.0, V.max()))
+    assert v_scaled == pytest.approx(max(0.0, (V / np.array([1.0, 100.0])).max()))
+    # within the old tolerance on the 100 N scale (1e-6 * 100), over it on its own (1e-6 * 1)
+    assert mpc.g_tol < 4.9e-5 <= v_scaled < mpc.g_tol * 100
+    assert not mpc.solve(x0).success                 # the step is refused, not served

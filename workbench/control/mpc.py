@@ -189,8 +189,9 @@ class ShootingMPC:
         n_p: number of run-time parameters (inferred from a 3-input Function ``f``).
         fused: one compiled function for the whole Gauss-Newton step (see module docstring);
             default: ``codegen and solver in ("daqp", "qrqp")``.
-        g_tol: a hard constraint left violated by more than ``g_tol * max(1, |bounds|)`` makes
-            the step fail.
+        g_tol: a hard constraint left violated by more than ``g_tol * max(1, |its bounds|)``
+            (each constraint by its own bounds: a 1 mm limit beside a 100 V one is not
+            judged on the 100 V scale) makes the step fail.
         name: prefix of the CasADi function names.
     """
 
@@ -283,11 +284,17 @@ class ShootingMPC:
     def violation(self, x0, U, p=None) -> float:
         """Largest violation max(g_min - g, g - g_max, 0) along the plan (units of g); NaN when a
         constraint value is not a number."""
+        return self._violations(x0, U, p)[0]
+
+    def _violations(self, x0, U, p=None) -> tuple[float, float]:
+        """(largest violation in units of g, largest violation of a constraint over
+        max(1, |its bounds|): what g_tol bounds); NaN when a constraint value is not a number."""
         if not self.ng:
-            return 0.0
+            return 0.0, 0.0
         G = self.constraint_values(x0, U, p)                   # N x ng against the ng bounds
-        v = float(np.max(np.maximum(self._glo - G, G - self._ghi)))
-        return v if np.isnan(v) else max(0.0, v)
+        V = np.maximum(self._glo - G, G - self._ghi)
+        v, vs = float(np.max(V)), float(np.max(V / self._gscale))
+        return (v, vs) if np.isnan(v) else (max(0.0, v), max(0.0, vs))
 
     def solve(self, x0, u_prev=None, p=None) -> MPCStep:
         """One MPC step from the measured state ``x0``.
@@ -310,15 +317,15 @@ class ShootingMPC:
             U, ok, status, raw, iters = self._solve_gn(x0, u_prev, U, pv)
         else:
             U, ok, status, raw, iters = self._solve_nlp(x0, u_prev, U, pv)
-        viol = None
+        viol = viol_s = None
         if ok and not np.all(np.isfinite(U)):
             ok, status = False, f"{status}, but the solution is not finite"
         if ok:
             np.clip(U, self._lbU, self._ubU, out=U)   # remove round-off outside the box
-            viol = self.violation(x0, U, pv) if self.ng else 0.0
+            viol, viol_s = self._violations(x0, U, pv)
             if np.isnan(viol):
                 ok, status = False, f"{status}, but the constraint values are not finite"
-            elif not self.soft and viol > self._gtol_abs:
+            elif not self.soft and viol_s > self.g_tol:
                 ok, status = False, f"hard constraints violated by {viol:.3g} after {status} (infeasible)"
         cost = float(self._cost_fn(x0, U, pv)) if ok else float("nan")
         if ok and not np.isfinite(cost):
@@ -330,7 +337,7 @@ class ShootingMPC:
             viol, cost = float("nan"), float("nan")
             u = self._fallback_input(u_prev)
         self._u_prev[:] = u
-        return self._finish(t0, u, ok, status, raw, iters, cost, viol)
+        return self._finish(t0, u, ok, status, raw, iters, cost, viol, viol_s)
 
     # ------------------------------------------------------------------ step helpers
     def _fallback_input(self, u_prev: np.ndarray) -> np.ndarray:
@@ -345,7 +352,7 @@ class ShootingMPC:
         self._lam_x = self._lam_g = None
         return u
 
-    def _finish(self, t0, u, ok, status, raw, iters, cost, viol) -> MPCStep:
+    def _finish(self, t0, u, ok, status, raw, iters, cost, viol, viol_s=float("nan")) -> MPCStep:
         """Count the step in the statistics and return it (its own copies of the plan)."""
         dt = time.perf_counter() - t0
         st = self.stats
@@ -353,7 +360,7 @@ class ShootingMPC:
         st.statuses[status] += 1
         st.times.append(dt)
         if ok:
-            if viol > self._gtol_abs:
+            if viol_s > self.g_tol:
                 st.n_violated += 1
             if viol > st.violation_max:
                 st.violation_max = viol
@@ -404,16 +411,16 @@ class ShootingMPC:
             return self._finish(t0, u, False, f"{self.solver}: the compiled step failed (return code {ret}; "
                                 "the QP solver reported a failure, e.g. an infeasible QP)", f"ret={ret}",
                                 self.iterations, float("nan"), float("nan"))
-        kkt, prim, viol, cost, probe, probe_in = self._b_out[1].tolist()
+        kkt, prim, viol, cost, probe, probe_in, viol_s = self._b_out[1].tolist()
         if not probe_in - probe_in == 0.0:          # NaN/inf (or huge) x0 or p: the full check
             self._check_inputs(bx, bp)
         tol = _KKT_TOL
-        if kkt <= tol and prim <= tol and probe - probe == 0.0 and (self.soft or viol <= self._gtol_abs):
+        if kkt <= tol and prim <= tol and probe - probe == 0.0 and (self.soft or viol_s <= self.g_tol):
             Un = self._b_out[0]
             self._U[:] = Un
             bu[:] = Un[:self.nu]
             return self._finish(t0, Un[:self.nu].copy(), True, self._fused_ok, ("kkt={:.3g}", kkt),
-                                self.iterations, cost, viol)
+                                self.iterations, cost, viol, viol_s)
         if not probe - probe == 0.0:
             st = f"{self.solver}: the step is not finite (KKT residual {kkt:.2g}, primal violation {prim:.2g})"
         elif not (kkt <= tol and prim <= tol):
@@ -462,7 +469,9 @@ class ShootingMPC:
             te = _evaluate("terminal", terminal, (xs, pp), None, check=False)
             self._jt = ca.Function(f"{self.name}_jt", [xs, pp], [te, d(ca.jacobian(te, xs))])
         self._back = self._backward_step(se.numel()) if self.fused else None
-        self._glo, self._ghi, self._gtol_abs, self._w, self._sref = self._constraint_data()
+        self._glo, self._ghi, self._w, self._sref = self._constraint_data()
+        #: a hard constraint fails the step beyond g_tol * max(1, |its bounds|)
+        self._gscale = np.maximum(1.0, self._sref)
         cost = ca.dot(R, R)
         args = [x0, Uv, pp]
         self._cost_fn = ca.Function(f"{self.name}_cost", args, [cost])
@@ -581,7 +590,7 @@ class ShootingMPC:
     def _constraint_data(self):
         ng = self.ng
         if not ng:
-            return np.zeros(0), np.zeros(0), float("inf"), np.zeros(0), np.ones(0)
+            return np.zeros(0), np.zeros(0), np.zeros(0), np.ones(0)
         lo = np.full(ng, -np.inf) if self._g_min_arg is None else _vec("g_min", self._g_min_arg, ng, allow_inf=True)
         hi = np.full(ng, np.inf) if self._g_max_arg is None else _vec("g_max", self._g_max_arg, ng, allow_inf=True)
         if self._g_min_arg is None and self._g_max_arg is None:
@@ -595,12 +604,10 @@ class ShootingMPC:
             w = _vec("soft_weight", self._soft_weight_arg, ng)
             if np.any(w <= 0):
                 raise ParameterError("soft_weight must be positive")
-        fin = np.abs(np.concatenate([lo[np.isfinite(lo)], hi[np.isfinite(hi)]]))
-        gtol = self.g_tol * max(1.0, float(np.max(fin)) if fin.size else 1.0)
         # each constraint's scale: its largest finite |bound| (1 where that is 0)
         sref = np.maximum(np.abs(np.where(np.isfinite(lo), lo, 0.0)), np.abs(np.where(np.isfinite(hi), hi, 0.0)))
         sref[sref == 0] = 1.0
-        return lo, hi, gtol, w, sref
+        return lo, hi, w, sref
 
     def _backward_step(self, nr: int) -> ca.Function:
         """One step k of the backward condensing recursion (dense SX, small matrices):
@@ -718,13 +725,14 @@ class ShootingMPC:
         R = ca.vertcat(*o["r"])
         if self.ng:
             G = ca.vertcat(*o["g"])
-            viol = ca.fmax(ca.fmax(ca.mmax(ca.DM(np.tile(self._glo, self.N)) - G),
-                                   ca.mmax(G - ca.DM(np.tile(self._ghi, self.N)))), 0)
+            V = ca.fmax(ca.DM(np.tile(self._glo, self.N)) - G, G - ca.DM(np.tile(self._ghi, self.N)))
+            viol = ca.fmax(ca.mmax(V), 0)
+            viol_s = ca.fmax(ca.mmax(V / ca.DM(np.tile(self._gscale, self.N))), 0)
             probe = probe + ca.dot(G, G)
         else:
-            viol = ca.MX(0)
+            viol = viol_s = ca.MX(0)
         cost = ca.dot(R, R)
-        info = ca.vertcat(kkt, prim, viol, cost, probe + cost, ca.dot(x0, x0) + ca.dot(pp, pp))
+        info = ca.vertcat(kkt, prim, viol, cost, probe + cost, ca.dot(x0, x0) + ca.dot(pp, pp), viol_s)
         fn = ca.Function(f"{self.name}_step", [x0, Up, pp, up], [U, info])
         if codegen:
             fn = self._compile(fn)
@@ -732,7 +740,7 @@ class ShootingMPC:
         buf, self._step_eval = fn.buffer()
         # inputs: x0, the warm start (self._U, updated in place), p, the last input (self._u_prev)
         self._b_in = [np.zeros(nx), self._U, np.zeros(n_p), self._u_prev]
-        self._b_out = [np.zeros(nU), np.zeros(6)]
+        self._b_out = [np.zeros(nU), np.zeros(7)]
         for i, a in enumerate(self._b_in):
             buf.set_arg(i, memoryview(a))
         for i, a in enumerate(self._b_out):
@@ -832,17 +840,18 @@ class ShootingMPC:
         return (a.reshape(self.nu, self.N) if a.ndim == 2 else a.reshape(self.N, self.nu).T).ravel(order="F")
 
     def _compile(self, fn: ca.Function) -> ca.Function:
-        """C-code generate ``fn`` and load the shared library (falls back to ``fn`` on failure)."""
+        """C-code generate ``fn`` and load the shared library (falls back to ``fn`` on failure,
+        and where ``WORKBENCH_NO_JIT`` is set). The C is written into its own temporary folder
+        (no change of the working directory: safe beside other threads)."""
+        if os.environ.get("WORKBENCH_NO_JIT"):
+            return fn
         try:
             d = tempfile.mkdtemp(prefix="wb_mpc_")
             atexit.register(shutil.rmtree, d, True)
             cname = f"{fn.name()}.c"
-            cwd = os.getcwd()
-            try:
-                os.chdir(d)
-                fn.generate(cname)
-            finally:
-                os.chdir(cwd)
+            cg = ca.CodeGenerator(cname)
+            cg.add(fn)
+            cg.generate(d + os.sep)
             so = os.path.join(d, f"{fn.name()}.so")
             cdir = os.path.dirname(ca.__file__)
             cmd = ["gcc", "-O3", "-march=native", "-fPIC", "-shared", os.path.join(d, cname),
