@@ -347,3 +347,16 @@ def test_hard_constraint_tolerance_is_per_constraint():
     # within the old tolerance on the 100 N scale (1e-6 * 100), over it on its own (1e-6 * 1)
     assert mpc.g_tol < 4.9e-5 <= v_scaled < mpc.g_tol * 100
     assert not mpc.solve(x0).success                 # the step is refused, not served
+
+
+def test_statuses_are_counted_by_kind_not_by_their_numbers():
+    """MPCStats.statuses had one key per distinct residual ("... KKT residual 0.12 ...",
+    "... 0.13 ..."): a 1000-step run gave a 1000-entry table. The step keeps its own status."""
+    import time
+    mpc, _ = _bilinear_mpc()
+    for kkt, prim in ((0.12, 1e-3), (0.5, 2.5e-7)):
+        s = mpc._finish(time.perf_counter(), np.zeros(1), False,
+                        f"daqp: QP infeasible (KKT residual {kkt:.2g}, primal violation {prim:.2g})", "", 0,
+                        float("nan"), float("nan"))
+        assert f"{kkt:.2g}" in s.status
+    assert dict(mpc.stats.statuses) == {"daqp: QP infeasible (KKT residual #, primal violation #)": 2}

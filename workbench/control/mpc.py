@@ -52,6 +52,7 @@ from __future__ import annotations
 import atexit
 import inspect
 import os
+import re
 import shutil
 import subprocess
 import tempfile
@@ -130,8 +131,9 @@ class MPCStep:
 
 @dataclass
 class MPCStats:
-    """Per-controller counters: steps, failed steps (fallback applied), statuses, step times [s],
-    steps whose plan violates the (soft) constraints and the largest violation."""
+    """Per-controller counters: steps, failed steps (fallback applied), statuses (by kind: the
+    numbers of each step's status, e.g. a violation or a KKT residual, replaced by "#"), step
+    times [s], steps whose plan violates the (soft) constraints and the largest violation."""
 
     n_steps: int = 0
     n_failed: int = 0
@@ -357,7 +359,7 @@ class ShootingMPC:
         dt = time.perf_counter() - t0
         st = self.stats
         st.n_steps += 1
-        st.statuses[status] += 1
+        st.statuses[_NUMBER.sub("#", status)] += 1      # by kind: the step's own status has the numbers
         st.times.append(dt)
         if ok:
             if viol_s > self.g_tol:
@@ -867,6 +869,10 @@ class ShootingMPC:
 
 
 # ---------------------------------------------------------------------------- private
+#: a number in a status text (MPCStats counts statuses by kind)
+_NUMBER = re.compile(r"(?<![\w.])[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?(?![\w.])")
+
+
 def _qp_kkt(H, g, A, lba, uba, lbx, ubx, d, lx, la, nA: int, slacks: tuple | None = None):
     """(KKT residual, primal violation) of a QP answer (d, lam_x, lam_a) in MX or SX, every entry
     relative to its own scale: stationarity H d + g + lam_x + A'lam_a over 1 + |g| + |H d| +
