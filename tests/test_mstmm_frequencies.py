@@ -332,3 +332,21 @@ def test_batched_route_finds_what_the_earlier_route_finds_poles_pairs_multiplici
 def test_method_must_be_batched_or_scalar():
     with pytest.raises(ParameterError, match="method"):
         solve_frequencies(Chain([Beam(L, EA, EIY, EIZ, GJ, M, RJ)]), 1.0, 10.0, method="fast")
+
+
+def test_the_count_recovers_modes_crowded_into_the_first_grid_cell():
+    """Three bodies on 1e-4 N/m hinges: 18 modes below 0.03 Hz, all in the first cell of a
+    0-1 Hz scan (a caveat of the MSTMM review: the scan alone finds 14 of them, missing the
+    double roots next to simple ones). The Wittrick-Williams count (18) makes the cells
+    that differ from their count be scanned again. Independent route: the FE model of the
+    same chain (lumped bodies and springs: exact)."""
+    from workbench.mstmm import Hinge, RigidBodyElement, fe_model
+
+    parts = []
+    for _ in range(3):
+        parts += [Hinge((1e-4,) * 3, (1e-4,) * 3), RigidBodyElement(1.0, (0.01, 0.01, 0.01), length=0.1)]
+    ch = Chain(parts, start="clamped", end="free")
+    fe = fe_model(ch, 1).frequencies()
+    res = solve_frequencies(ch, 0.0, 1.0)
+    assert res.mode_count == fe.size == 18 and res.complete
+    np.testing.assert_allclose(res.frequencies, fe, rtol=1e-7)
