@@ -136,6 +136,19 @@ def test_bad_input():
         gain_tiles(_squared(), {"a": (0.5, 1.0)}, "k", "d", good)
     with pytest.raises(ValueError, match="x_edges"):
         grid_tiles([0.0], [0.0, 1.0])
+    for nm, bad, err in (("probes", 2.5, TypeError), ("probes", True, TypeError), ("max_splits", "6", TypeError),
+                         ("probes", -1, ValueError), ("max_splits", -2, ValueError)):
+        with pytest.raises(err, match=nm):
+            gain_tiles(m, box, "x", "y", good, **{nm: bad})
+
+
+def test_proven_area_counts_overlapping_tiles_once():
+    """Two proven tiles overlapping by a quarter (closed form: s^3 + (1 + q) s^2 + x s + y is
+    stable for every q >= 0 iff y > 0 and x > y): the union has area 2 * 0.04 - 0.01."""
+    res = gain_tiles(loop3(), {"q": (0.0, 0.5)}, "x", "y",
+                     [((1.0, 1.2), (0.1, 0.3)), ((1.1, 1.3), (0.2, 0.4))])
+    assert [t.verdict for t in res.tiles] == ["stable", "stable"]
+    assert res.proven_area() == pytest.approx(0.07, rel=1e-12)
 
 
 def _squared() -> Model:
@@ -163,6 +176,19 @@ def test_root_bound_holds_for_sampled_members():
         assert biggest < rho < 20 * biggest
     with pytest.raises(ValueError):
         _root_bound(np.array([-1.0, 1.0]), np.array([1.0, 2.0]))
+
+
+def test_root_bound_does_not_overflow():
+    """Degree 60 with coefficients up to 1e200 (rho^n overflowed a Python float: an
+    OverflowError escaped). The bound must still hold: here every |root| < 2 max|a_k/a_0|^(1/k)
+    (Fujiwara's bound, an independent closed form)."""
+    from workbench.robust.tiles import _root_bound
+
+    n = 60
+    hi = np.concatenate([[1.0], np.full(n, 1e200)])
+    rho = _root_bound(hi.copy(), hi)
+    fujiwara = 2 * max(1e200 ** (1 / k) for k in range(1, n + 1))
+    assert np.isfinite(rho) and 1e200 < rho <= fujiwara * 1.01     # the root near -1e200 lies inside
 
 
 def test_single_thread_blas_restores_the_thread_count():

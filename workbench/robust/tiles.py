@@ -116,8 +116,18 @@ class GainTileMap:
         return out
 
     def proven_area(self) -> float:
-        """Total area of the proven tiles [x unit * y unit]."""
-        return float(sum((t.x[1] - t.x[0]) * (t.y[1] - t.y[0]) for t in self.tiles if t.verdict == "stable"))
+        """Area of the union of the proven tiles [x unit * y unit] (overlapping tiles counted
+        once: the cells between all their edges, each counted if a proven tile covers it)."""
+        rects = [(t.x, t.y) for t in self.tiles if t.verdict == "stable"]
+        if not rects:
+            return 0.0
+        xs = np.unique([v for r in rects for v in r[0]])
+        ys = np.unique([v for r in rects for v in r[1]])
+        xm, ym = 0.5 * (xs[:-1] + xs[1:]), 0.5 * (ys[:-1] + ys[1:])
+        covered = np.zeros((xm.size, ym.size), dtype=bool)
+        for (x0, x1), (y0, y1) in rects:
+            covered |= ((xm >= x0) & (xm <= x1))[:, None] & ((ym >= y0) & (ym <= y1))[None, :]
+        return float(np.sum(np.diff(xs)[:, None] * np.diff(ys)[None, :] * covered))
 
     def contains_proven(self, px, py) -> np.ndarray:
         """Boolean array: the points (px, py) (broadcast) lie in a proven tile (closed)."""
@@ -212,10 +222,11 @@ def _gain_tiles(model, box, x, y, tiles, margin, max_splits, probes, seed, fixed
     if x == y:
         raise ValueError(f"x and y must differ, both are {x!r}")
     rects = _check_tiles(tiles)
-    if not isinstance(max_splits, (int, np.integer)) or max_splits < 0:
-        raise ValueError(f"max_splits must be an integer >= 0, got {max_splits!r}")
-    if not isinstance(probes, (int, np.integer)) or probes < 0:
-        raise ValueError(f"probes must be an integer >= 0, got {probes!r}")
+    for nm, v in (("max_splits", max_splits), ("probes", probes)):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
+            raise TypeError(f"{nm} must be an integer, got {type(v).__name__} {v!r}")
+        if v < 0:
+            raise ValueError(f"{nm} must be >= 0, got {v}")
     xl, xh = min(r[0][0] for r in rects), max(r[0][1] for r in rects)
     yl, yh = min(r[1][0] for r in rects), max(r[1][1] for r in rects)
     full = dict(box) | {x: (xl, xh), y: (yl, yh)}
@@ -538,7 +549,8 @@ def _root_bound(lows: np.ndarray, highs: np.ndarray) -> float:
     """rho with |z| < rho for every root of every polynomial whose coefficients (highest first)
     lie in [lows, highs], lows[0] > 0: Cauchy's bound, the positive root of
     lows[0] x^n - sum_k max|a_k| x^(n-k), verified in floating point with a safety factor (the
-    inequality lows[0] rho^n > sum max|a_k| rho^(n-k) holds at rho, so it holds beyond it)."""
+    inequality lows[0] > sum max|a_k| rho^-k holds at rho, so it holds beyond it; written with
+    rho^-k for rho >= 1 so that a large degree or bound cannot overflow)."""
     amax = np.maximum(np.abs(lows), np.abs(highs)).astype(float)
     n = amax.size - 1
     a0 = float(lows[0])
@@ -549,12 +561,16 @@ def _root_bound(lows: np.ndarray, highs: np.ndarray) -> float:
     r = np.roots(np.concatenate([[a0], -amax[1:]]))
     r = r[(np.abs(r.imag) <= 1e-9 * np.abs(r)) & (r.real > 0)].real
     rho = float(r.max()) * (1 + 1e-6) if r.size else 1.0
-    for _ in range(200):
-        lhs = a0 * rho ** n
-        rhs = float(np.sum(amax[1:] * rho ** np.arange(n - 1, -1, -1)))
-        if np.isfinite(lhs) and lhs > rhs * (1 + 1e-9):
-            return rho
-        rho *= 1.05
+    k = np.arange(1, n + 1, dtype=float)
+    with np.errstate(over="ignore", under="ignore"):
+        for _ in range(2000):
+            if rho >= 1.0:
+                ok = a0 > float(np.sum(amax[1:] * rho ** -k)) * (1 + 1e-9)
+            else:
+                ok = a0 * rho ** n > float(np.sum(amax[1:] * rho ** (n - k))) * (1 + 1e-9)
+            if ok:
+                return rho
+            rho *= 1.05
     raise ArithmeticError("root bound: no verified bound found")
 
 
