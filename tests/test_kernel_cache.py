@@ -1,6 +1,7 @@
 """The compiled-kernel cache of map_eval: keyed by the expression (a changed model never
 reuses a stale kernel), reused from disk by a later process, safe against a corrupt or
 unwritable cache, and off under WORKBENCH_NO_JIT. Results are checked against numpy."""
+import os
 import casadi as ca
 import numpy as np
 import pytest
@@ -102,3 +103,17 @@ def test_atomic_write_leaves_no_staging_file_when_the_write_fails(tmp_path, monk
     with pytest.raises(OSError, match="disk full"):
         ev.atomic_write(target, b"new")
     assert target.read_bytes() == b"old" and sorted(p.name for p in target.parent.iterdir()) == ["lib.so"]
+
+
+def test_atomic_write_gives_a_new_file_the_usual_mode(tmp_path):
+    """The cached libraries were mode 0600 (mkstemp's), unreadable by the other users of a
+    shared cache folder: a file written here gets what open() would give it (0666 less the
+    umask, which os.umask reports when set and restored)."""
+    import stat
+
+    mask = os.umask(0o022)
+    os.umask(mask)
+    ev.atomic_write(tmp_path / "lib.so", b"x")
+    plain = tmp_path / "plain"
+    plain.write_bytes(b"x")
+    assert stat.S_IMODE((tmp_path / "lib.so").stat().st_mode) == stat.S_IMODE(plain.stat().st_mode) == 0o666 & ~mask

@@ -504,11 +504,14 @@ def _load_grid(name: str, key: str, path: Path):
 def atomic_write(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` through a staging file in the same folder and ``os.replace``:
     readers see the old file or the new one, never half of it; a failed write leaves no
-    staging file. The folder is created. Raises OSError."""
+    staging file. The folder is created; the file gets the mode a new file gets here (0666
+    less the umask: a shared cache is readable by its other users, not mkstemp's 0600).
+    Raises OSError."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, staging = tempfile.mkstemp(dir=path.parent, prefix=".staging_", suffix=path.suffix)
     try:
+        os.fchmod(fd, 0o666 & ~_umask())
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
         os.replace(staging, path)
@@ -516,6 +519,19 @@ def atomic_write(path: Path, data: bytes) -> None:
         with contextlib.suppress(OSError):
             os.unlink(staging)
         raise
+
+
+@functools.lru_cache(maxsize=1)
+def _umask() -> int:
+    """The process's umask (read once: os.umask can only be read by setting it)."""
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except OSError:
+        pass
+    return 0o022
 
 
 def store_in_cache(so: Path, path: Path, what: str = "compiled-kernel cache", stacklevel: int = 4) -> bool:
