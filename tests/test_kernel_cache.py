@@ -2,6 +2,7 @@
 reuses a stale kernel), reused from disk by a later process, safe against a corrupt or
 unwritable cache, and off under WORKBENCH_NO_JIT. Results are checked against numpy."""
 import os
+
 import casadi as ca
 import numpy as np
 import pytest
