@@ -1,6 +1,7 @@
 """The compiled route of natural_frequencies (workbench/mstmm/kernel.py, method="compiled")
 against the numpy routes, closed forms and FE: same determinant, same roots, same
 multiplicities, poles rejected, fallbacks and the library cache."""
+import os
 import warnings
 
 import numpy as np
@@ -172,3 +173,34 @@ def test_library_cache_corrupt_or_unwritable(tmp_path, monkeypatch):
     with pytest.warns(RuntimeWarning, match="cannot write"):
         K._library()
     np.testing.assert_array_equal(K.DetKernel(beam, 500.0)(2 * np.pi * f), ref)
+
+
+@pytest.mark.skipif(not K.kernel_available() or not hasattr(os, "fork"), reason="no C compiler, or no fork")
+def test_a_child_forked_while_a_kernel_is_busy_does_not_deadlock():
+    """A fork while another thread is inside a kernel call (its lock held) gave the child a
+    lock that no one releases: its first solve waited forever (MSTMM review). The kernels'
+    locks are made anew in the child (os.register_at_fork)."""
+    import time
+
+    tree = Chain([Beam(1.0, 2e8, 3e5, 1.5e5, 1e5, 10.0, 0.02)], start="clamped", end="free")
+    ref = solve_frequencies(tree, 1.0, 500.0).frequencies
+    kernels = list(K._KERNELS)
+    for k in kernels:
+        k._locks[0].acquire()                       # as if another thread were in a call
+    try:
+        pid = os.fork()
+        if pid == 0:                                # the child: solve, report by exit code
+            ok = np.allclose(solve_frequencies(tree, 1.0, 500.0).frequencies, ref, rtol=1e-12)
+            os._exit(0 if ok else 3)
+    finally:
+        for k in kernels:
+            k._locks[0].release()
+    for _ in range(300):
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            assert os.waitstatus_to_exitcode(status) == 0
+            return
+        time.sleep(0.05)
+    os.kill(pid, 9)
+    os.waitpid(pid, 0)
+    pytest.fail("the forked child deadlocked on a kernel lock")

@@ -53,6 +53,7 @@ import subprocess
 import tempfile
 import threading
 import warnings
+import weakref
 from pathlib import Path
 
 import numpy as np
@@ -168,6 +169,7 @@ class DetKernel:
         self._prog = (self._ops.size // _STRIDE, self._ops.ctypes.data, self._cst.ctypes.data,
                       self._fin.ctypes.data, self.n, self._nslots)
         self.calls = 0
+        _KERNELS.add(self)
 
     def __call__(self, omega: np.ndarray) -> np.ndarray:
         """(N, 4) array: sign, log|det U_bar|, sigma estimate, Hadamard-normalised log|det| at
@@ -212,6 +214,23 @@ class DetKernel:
 
 # --------------------------------------------------------------------------- internals
 _POOL: list = []
+#: the kernels of this process (their locks are made anew in a forked child)
+_KERNELS: "weakref.WeakSet[DetKernel]" = weakref.WeakSet()
+
+
+def _after_fork_in_child() -> None:
+    """A child forked while another thread held a kernel's lock (or the library lock)
+    inherits it locked and would wait forever on its first call: new locks, no pool."""
+    global _LOCK
+    _LOCK = threading.Lock()
+    _POOL.clear()
+    for k in list(_KERNELS):
+        k._locks = [threading.Lock(), threading.Lock()]
+        k._lock = k._locks[0]
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_after_fork_in_child)
 
 
 def _cores() -> int:
