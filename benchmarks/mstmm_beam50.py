@@ -1,7 +1,8 @@
 """MSTMM vs finite elements for the first 50 modes of a beam tree (issue 15, second MSTMM row).
 
-The tree: two free cantilever arms (beams of different lengths and sections) meet at a rigid
-hub with two input ends, the hub sits on an elastic hinge clamped to the ground. Its first 50
+The tree (workbench.mstmm.examples.two_arm_tree): two free cantilever arms (beams of
+different lengths and sections) meet at a rigid hub with two input ends, the hub sits on an
+elastic hinge clamped to the ground. Its first 50
 natural frequencies reach ~10 kHz (lambda L up to ~60 per arm: about 20 re-orthonormalised
 beam segments each). The FE route (3-D Euler-Bernoulli frame elements, dense generalized
 eigensolver) is refined until its first 50 frequencies agree with MSTMM within 0.1 %, and
@@ -32,24 +33,14 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from workbench.mstmm import Beam, Hinge, RigidBodyElement, Tree, fe_model, solve_frequencies  # noqa: E402
+from workbench.mstmm import Tree, fe_model, solve_frequencies  # noqa: E402
+from workbench.mstmm.examples import two_arm_tree  # noqa: E402
 from workbench.mstmm.frequencies import COUNT_GRID_PER_MODE  # noqa: E402
 
 N_MODES = 50
 F_HI = 10500.0          # Hz, a band that holds the first 50 modes
 N_GRID = 1500
 MESHES = (16, 32, 64, 128, 144, 160, 176, 192, 224, 256)
-
-
-def build() -> Tree:
-    """The two-arm beam tree (SI units)."""
-    arm_a = Beam(1.0, 2.0e8, 3.0e5, 4.1e5, 1.6e5, 10.0, 0.02)
-    arm_b = Beam(0.83, 2.0e8, 2.6e5, 3.3e5, 1.3e5, 9.0, 0.018)
-    hub = RigidBodyElement(5.0, (0.02, 0.03, 0.035), inputs=[(-0.05, 0.05, 0.0), (-0.05, -0.05, 0.0)],
-                           output=(0.05, 0.0, 0.0))
-    mount = Hinge((5e7,) * 3, (2e6,) * 3)
-    return Tree({"arm_a": arm_a, "arm_b": arm_b, "hub": hub, "mount": mount},
-                [("arm_a", "hub", 0), ("arm_b", "hub", 1), ("hub", "mount")], start="free", end="clamped")
 
 
 def time_mstmm(tree: Tree, method: str, repeat: int, n_grid: int | None = N_GRID, count="auto"):
@@ -74,7 +65,7 @@ def time_fe(tree: Tree, n_el: int, repeat: int):
 
 
 def main() -> None:
-    tree = build()
+    tree = two_arm_tree()
     f_s, t_s = time_mstmm(tree, "scalar", 1, count=False)
     f_b, t_b = time_mstmm(tree, "batched", 3, count=False)
     f_k, t_k = time_mstmm(tree, "compiled", 10, count=False)

@@ -12,23 +12,13 @@ import workbench.mstmm.kernel as K
 from cases.simu_mstmm import build as build_simu
 from workbench.mstmm import (Absorber, Beam, Chain, Feedback, Hinge, Point, RigidBodyElement, SpringDamper,
                              SpringSet, Tree, fe_frequencies, natural_frequencies, solve_frequencies)
+from workbench.mstmm.examples import two_arm_tree
 from workbench.mstmm.frequencies import _Evaluator
 from workbench.params import ParameterError
 
 pytestmark = pytest.mark.skipif(not K.kernel_available(), reason="no C compiler for the MSTMM kernel")
 
 L, EA, EIY, EIZ, GJ, M, RJ = 1.0, 2e8, 3e5, 1.5e5, 1e5, 10.0, 0.02
-
-
-def _beam_tree() -> Tree:
-    """benchmarks/mstmm_beam50.py's tree: two free arms (re-orthonormalised beams) on a hub."""
-    arm_a = Beam(1.0, 2.0e8, 3.0e5, 4.1e5, 1.6e5, 10.0, 0.02)
-    arm_b = Beam(0.83, 2.0e8, 2.6e5, 3.3e5, 1.3e5, 9.0, 0.018)
-    hub = RigidBodyElement(5.0, (0.02, 0.03, 0.035), inputs=[(-0.05, 0.05, 0.0), (-0.05, -0.05, 0.0)],
-                           output=(0.05, 0.0, 0.0))
-    mount = Hinge((5e7,) * 3, (2e6,) * 3)
-    return Tree({"arm_a": arm_a, "arm_b": arm_b, "hub": hub, "mount": mount},
-                [("arm_a", "hub", 0), ("arm_b", "hub", 1), ("hub", "mount")], start="free", end="clamped")
 
 
 @pytest.mark.parametrize("which", ["simu", "beam_tree", "absorber_chain"])
@@ -38,7 +28,7 @@ def test_kernel_det_equals_the_numpy_route(which):
     if which == "simu":
         system, f = build_simu(), np.linspace(5.0, 400.0, 700)
     elif which == "beam_tree":
-        system, f = _beam_tree(), np.linspace(1.0, 10500.0, 700)
+        system, f = two_arm_tree(), np.linspace(1.0, 10500.0, 700)
     else:
         h = Hinge((8e4, 1.6e5, 2.4e5), (1e3, 1e3, 1e3))
         system = Chain([h, RigidBodyElement(2.0, np.diag([0.01] * 3)), Absorber(0.3, (1.5e4,) * 3)])
@@ -67,7 +57,7 @@ def test_simu_tree_compiled_equals_batched_and_fe():
 
 
 def test_beam_tree_first_50_modes_compiled_equals_batched():
-    tree = _beam_tree()
+    tree = two_arm_tree()
     rc = solve_frequencies(tree, 1.0, 10500.0, n_grid=1500, method="compiled")
     rb = solve_frequencies(tree, 1.0, 10500.0, n_grid=1500, method="batched")
     assert rc.frequencies.size == rb.frequencies.size >= 50
