@@ -4,7 +4,8 @@ Elements (:mod:`.elements`) give transfer matrices ``Z_O = U(omega) Z_I`` on the
 12-component state vector of eq. (1); :class:`Chain` and :class:`Tree`
 (:mod:`.assembly`) assemble them from a topology description into the reduced overall
 matrix of eq. (28); :func:`natural_frequencies` (:mod:`.frequencies`) finds the roots of
-its determinant (eq. 29), robust to poles, double roots and overflow; :mod:`.modal` gives
+its determinant (eq. 29), robust to poles, double roots and overflow, complete by the
+Wittrick-Williams mode count of :mod:`.count`; :mod:`.modal` gives
 mode shapes and the modal state space of eqs (30)-(44) as a workbench Model; :mod:`.fem`
 is the independent finite-element route used to check it.
 
@@ -19,11 +20,12 @@ from .elements import (Absorber, Beam, Element, Feedback, Hinge, Point, RigidBod
 from .assembly import BOUNDARIES, Chain, SystemStates, TopologyError, TopologyTypeError, Tree
 from .frequencies import BandError, FrequencyResult, Root, natural_frequencies, solve_frequencies
 from .fem import FEModel, beam_element, fe_frequencies, fe_model
+from .count import mode_count
 
 __all__ = ["Beam", "RigidBodyElement", "SpringSet", "SpringDamper", "Hinge", "Absorber", "Feedback", "Point",
            "Element", "Chain", "Tree", "TopologyError", "TopologyTypeError", "BOUNDARIES", "SystemStates",
            "natural_frequencies", "solve_frequencies", "FrequencyResult", "Root", "BandError",
-           "FEModel", "fe_model", "fe_frequencies", "beam_element", "krylov", "skew"]
+           "FEModel", "fe_model", "fe_frequencies", "beam_element", "krylov", "skew", "mode_count"]
 
 
 def __getattr__(name: str):
