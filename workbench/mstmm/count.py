@@ -223,16 +223,21 @@ class DynamicStiffness:
             raise ParameterError(f"mode count: {why[0]}")
         return out
 
-    def counts_near(self, f_hz, rel: float = 1e-10) -> tuple[np.ndarray, np.ndarray]:
+    def counts_near(self, f_hz, rel: float = 1e-10, side: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """(points, J there): J at each frequency of ``f_hz`` [Hz], or, where it is not decided
         there (on a natural or a clamped-member frequency), at the nearest of the points
         f (1 +- rel 4^k), k = 0..7, where it is (the moved points are returned). J is -1 at
-        a point where none of those is decided."""
+        a point where none of those is decided. ``side``: +1 moves points up only, -1 down
+        only (a band's upper and lower edge: an edge moved inwards could pass a natural
+        frequency on the edge, which would then be neither counted nor kept), 0 either way."""
+        if side not in (-1, 0, 1):
+            raise ParameterError(f"mode count: side must be -1, 0 or 1, got {side!r}")
+        dirs = np.array([1.0, -1.0] if side == 0 else [float(side)])
         f = self._check(f_hz).copy()
         out, _ = self._counts(f)
         for i in np.nonzero(out < 0)[0]:
             for k in range(8):
-                tries = f[i] * (1 + rel * 4 ** k * np.array([1.0, -1.0]))
+                tries = f[i] * (1 + rel * 4 ** k * dirs)
                 c, _ = self._counts(tries)
                 hit = np.nonzero(c >= 0)[0]
                 if hit.size:
@@ -254,7 +259,16 @@ class DynamicStiffness:
         if pos.size:
             with np.errstate(all="ignore"):
                 D, j0 = self.matrix(2 * np.pi * f[pos])
-                scale = np.abs(D).max(axis=(1, 2)) if self.n_dof else np.zeros(pos.size)  # NaN / inf: not finite
+                if self.n_dof:
+                    # equilibrated S D S with S = diag(1 / sqrt(row max)): the same inertia
+                    # (Sylvester), and the singularity test relative to each DOF's own scale
+                    # (a 1e30 N axial stiffness beside 1e5 N/m bending made every pivot "0")
+                    r = np.abs(D).max(axis=2)
+                    sc = 1.0 / np.sqrt(np.where(r > 0, r, 1.0))
+                    D = D * sc[:, :, None] * sc[:, None, :]
+                    scale = np.abs(D).max(axis=(1, 2))            # NaN / inf: not finite
+                else:
+                    scale = np.zeros(pos.size)
             for k, i in enumerate(pos):
                 neg = _negative_eigenvalues(D[k], scale[k]) if np.isfinite(scale[k]) else -2
                 if neg < 0:

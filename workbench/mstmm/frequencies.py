@@ -288,12 +288,24 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int | None = Non
     counter = _counter(system, count, fp)
     n_count = edges = None
     if counter is not None:
-        # the band [f_lo, f_hi] is closed: count just beyond both edges (J counts below)
-        pts, js = counter.counts_near(np.array([f_lo * (1 - COUNT_EDGE), f_hi * (1 + COUNT_EDGE)]))
-        if np.all(js >= 0):
-            edges = ((float(pts[0]), int(js[0])), (float(pts[1]), int(js[1])))
+        # the band [f_lo, f_hi] is closed: count just beyond both edges (J counts below),
+        # moving an undecided edge outwards only
+        p_lo, j_lo = counter.counts_near(np.array([f_lo * (1 - COUNT_EDGE)]), side=-1)
+        p_hi, j_hi = counter.counts_near(np.array([f_hi * (1 + COUNT_EDGE)]), side=1)
+        if j_lo[0] >= 0 and j_hi[0] >= 0:
+            edges = ((float(p_lo[0]), int(j_lo[0])), (float(p_hi[0]), int(j_hi[0])))
             n_count = edges[1][1] - edges[0][1]
         else:
+            _, inner = counter.counts_near(f_lo + (f_hi - f_lo) * np.array([0.2113, 0.5, 0.7887]))
+            if np.all(inner < 0):
+                raise ParameterError(f"solve_frequencies: the system is degenerate: its dynamic stiffness is "
+                                     f"singular at every frequency tried in {f_lo:g}-{f_hi:g} Hz (a massless "
+                                     f"part that no spring holds, e.g. torsion of a beam without polar inertia "
+                                     f"and no torsional support)")
+            if count is True:
+                raise ParameterError(f"count=True: the Wittrick-Williams count is not decided at a band edge "
+                                     f"({f_lo:g} or {f_hi:g} Hz: D(omega) singular to working precision there "
+                                     f"and beside it)")
             counter = None
     if n_grid is None:
         n_grid = DEFAULT_GRID if n_count is None else max(COUNT_GRID_MIN, COUNT_GRID_PER_MODE * n_count + 8)
@@ -365,10 +377,10 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int | None = Non
     if counter is None:
         roots = roots + searches(f_lo, f_hi)
     else:
-        roots = _merge(roots, xtol)
+        roots = _merge(roots, xtol, counter)
         complete = _count_agrees(counter, roots, edges)
         if not complete and route != "compiled":
-            roots = _merge(roots + searches(f_lo, f_hi), xtol)
+            roots = _merge(roots + searches(f_lo, f_hi), xtol, counter)
             complete = _count_agrees(counter, roots, edges)
         if not complete:
             # the cells whose roots differ from their own count, scanned again with every test
@@ -376,7 +388,7 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int | None = Non
             def cell(lo: float, hi: float) -> list[Root]:
                 q = np.linspace(lo, hi, COUNT_CELL_POINTS)
                 found, _, _, more = find(q, float(q[1] - q[0]))
-                return _merge(found + more(lo, hi), xtol)
+                return _merge(found + more(lo, hi), xtol, counter)
 
             gap = 1e-3 * step                  # no sliver cells at the count's edges (f_lo (1 - 1e-9) ...)
             cells = np.concatenate([[edges[0][0]], scan[(scan > edges[0][0] + gap) & (scan < edges[1][0] - gap)],
@@ -389,7 +401,7 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int | None = Non
                           RuntimeWarning, stacklevel=2)
     inside = slice(len(lo_ext), len(lo_ext) + grid.size)
     sgn, log_hadamard, sig = sgn[inside], log_hadamard[inside], sig[inside]
-    roots = [r for r in _merge(roots, xtol) if lo_tol <= r.frequency <= hi_tol]
+    roots = [r for r in _merge(roots, xtol, counter) if lo_tol <= r.frequency <= hi_tol]
     poles = [p for p in poles if lo_tol <= p <= hi_tol]
     seconds = time.perf_counter() - t0
     det_norm = sgn * np.exp(np.clip(log_hadamard, -745, 0))
@@ -687,10 +699,9 @@ def _refine_by_count(counter, cell, roots: list[Root], pts: np.ndarray, xtol: fl
     """Roots that match the Wittrick-Williams count in every cell between the ``pts`` [Hz]:
     a cell whose roots do not match its count J(hi) - J(lo) is scanned again on
     COUNT_CELL_POINTS points (``cell(lo, hi)``: the scan with every search) and its
-    sub-cells checked the same way, at most COUNT_MAX_DEPTH levels deep. A cell narrower
-    than the roots' tolerance whose count still differs holds one root with the count's
-    multiplicity (a multiple root the scan could not resolve). Returns (roots, all cells
-    match)."""
+    sub-cells checked the same way, COUNT_MAX_DEPTH levels deep; a cell that still differs
+    then is halved by the count alone (:func:`_bisect_by_count`). A cell the count proves
+    empty keeps none of the roots found there. Returns (roots, all cells match)."""
     pts, js = counter.counts_near(np.asarray(pts, float))
     if np.any(js < 0):
         return roots, False
@@ -699,23 +710,51 @@ def _refine_by_count(counter, cell, roots: list[Root], pts: np.ndarray, xtol: fl
     for c in range(pts.size - 1):
         lo, hi, want = float(pts[c]), float(pts[c + 1]), int(js[c + 1] - js[c])
         have = [r for r in roots if lo <= r.frequency < hi]
-        if _matches(have, want) or (depth >= COUNT_MAX_DEPTH and sum(r.multiplicity for r in have) == want):
-            out += have
+        if want == 0 or _matches(have, want):
+            out += have if want else []
             continue
-        if hi - lo <= 1e3 * xtol * max(hi, 1.0):
-            if want:
-                x = have[0].frequency if len(have) == 1 else 0.5 * (lo + hi)
-                out.append(Root(x, want, f"Wittrick-Williams count (isolated to {hi - lo:.2g} Hz)"))
-            continue
-        if depth >= COUNT_MAX_DEPTH:
-            out += have
-            ok = False
-            continue
-        sub = cell(lo, hi)
-        r2, ok2 = _refine_by_count(counter, cell, sub, np.linspace(lo, hi, COUNT_CELL_POINTS), xtol, depth + 1)
+        if depth >= COUNT_MAX_DEPTH or _tiny(lo, hi, xtol):
+            r2, ok2 = _bisect_by_count(counter, lo, hi, int(js[c]), int(js[c + 1]), have, xtol)
+        else:
+            sub = cell(lo, hi)
+            r2, ok2 = _refine_by_count(counter, cell, sub, np.linspace(lo, hi, COUNT_CELL_POINTS), xtol, depth + 1)
         out += r2
         ok &= ok2
-    return _merge(out, xtol), ok
+    return _merge(out, xtol, counter), ok
+
+
+def _tiny(lo: float, hi: float, xtol: float) -> bool:
+    """[lo, hi] [Hz] is narrower than the roots' tolerance (the distance at which _merge
+    takes two roots for one)."""
+    return hi - lo <= 1e3 * xtol * max(hi, 1.0)
+
+
+def _bisect_by_count(counter, lo: float, hi: float, jlo: int, jhi: int, have: list[Root], xtol: float,
+                     depth: int = 0) -> tuple[list[Root], bool]:
+    """The roots in [lo, hi) [Hz] by halving it with the Wittrick-Williams count J (jlo, jhi
+    at its ends) until each part's roots (``have``: those found by the scans) match its
+    count, or the part is narrower than the roots' tolerance: it then holds one root with
+    the count's multiplicity (two modes closer than the scans resolve, or a multiple root
+    whose multiplicity the scans could not tell), at the root found there or the part's
+    midpoint. Returns (roots, matched)."""
+    want = jhi - jlo
+    if want <= 0:
+        return [], want == 0
+    if _matches(have, want):
+        return have, True
+    if _tiny(lo, hi, xtol):
+        x = have[0].frequency if len(have) == 1 else 0.5 * (lo + hi)
+        return [Root(x, want, f"Wittrick-Williams count (isolated to {hi - lo:.2g} Hz)")], True
+    if depth >= 200:
+        return have, False
+    (mid,), (jm,) = counter.counts_near(np.array([0.5 * (lo + hi)]))
+    if jm < 0 or not lo < mid < hi:
+        return have, False
+    left, ok_l = _bisect_by_count(counter, lo, mid, jlo, int(jm), [r for r in have if r.frequency < mid], xtol,
+                                  depth + 1)
+    right, ok_r = _bisect_by_count(counter, mid, hi, int(jm), jhi, [r for r in have if r.frequency >= mid], xtol,
+                                   depth + 1)
+    return left + right, ok_l and ok_r
 
 
 def _route(system, method: str, f_top: float, fingerprint: tuple | None = None):
@@ -1579,13 +1618,29 @@ def _golden(fun: Callable[[float], float], a: float, b: float, tol: float, ev=No
     return 0.5 * (a + b)
 
 
-def _merge(roots: list[Root], xtol: float) -> list[Root]:
+def _merge(roots: list[Root], xtol: float, counter=None) -> list[Root]:
+    """The roots sorted, those within 1e3 xtol of each other (relative) taken as one (the same
+    root found by two searches: the higher multiplicity stands). With the Wittrick-Williams
+    ``counter``, such a cluster gets the multiplicity the count gives across it instead: two
+    distinct modes closer than that tolerance (a split of 1e-11) are not lost."""
     roots = sorted(roots, key=lambda r: r.frequency)
     out: list[Root] = []
+    clusters: list[tuple[int, float, float]] = []
     for r in roots:
         if out and abs(r.frequency - out[-1].frequency) <= 1e3 * xtol * max(r.frequency, 1.0):
+            if clusters and clusters[-1][0] == len(out) - 1:
+                clusters[-1] = (len(out) - 1, clusters[-1][1], r.frequency)
+            else:
+                clusters.append((len(out) - 1, out[-1].frequency, r.frequency))
             if r.multiplicity > out[-1].multiplicity:
                 out[-1] = r
             continue
         out.append(r)
+    if counter is not None and clusters:
+        for i, a, b in clusters:
+            d = 1e3 * xtol * max(b, 1.0)
+            _, js = counter.counts_near(np.array([max(a - d, 0.0), b + d]))
+            if np.all(js >= 0) and js[1] - js[0] > out[i].multiplicity:
+                out[i] = Root(out[i].frequency, int(js[1] - js[0]),
+                              f"{out[i].how}; multiplicity from the Wittrick-Williams count")
     return out
