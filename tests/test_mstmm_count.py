@@ -96,7 +96,7 @@ def _fe_count(system, f_lo: float, f_hi: float, n: int) -> int:
 def _gap_edges(f: np.ndarray, rel_gap: float = 0.03) -> np.ndarray:
     """Midpoints of the gaps between consecutive frequencies wider than ``rel_gap``: band
     edges far from any natural frequency."""
-    f = np.sort(f[f > 1e-6])
+    f = np.sort(f[f > 1.0])                  # not the rigid modes' rounding noise near 0
     gaps = (f[1:] - f[:-1]) > rel_gap * f[1:]
     return 0.5 * (f[:-1] + f[1:])[gaps]
 
@@ -108,13 +108,14 @@ def _cantilever_roots(n: int) -> np.ndarray:
                      for k in range(1, n + 1)])
 
 
-def _analytic_cantilever(f_hi: float, EIy: float = EIY, EIz: float = EIZ, rj: float = RJ) -> np.ndarray:
+def _analytic_cantilever(f_hi: float, EIy: float = EIY, EIz: float = EIZ, rj: float = RJ,
+                         gj: float = GJ) -> np.ndarray:
     """Clamped-free beam L: bending b^2 sqrt(EI/m)/L^2 (both planes), rods (2k-1) pi/(2L) c [Hz]."""
     out = [b ** 2 / L ** 2 * math.sqrt(EI / M) / TWO_PI for EI in (EIy, EIz) for b in _cantilever_roots(8)]
     for k in range(1, 10):
         out.append((2 * k - 1) * np.pi / (2 * L) * math.sqrt(EA / M) / TWO_PI)
         if rj > 0:
-            out.append((2 * k - 1) * np.pi / (2 * L) * math.sqrt(GJ / rj) / TWO_PI)
+            out.append((2 * k - 1) * np.pi / (2 * L) * math.sqrt(gj / rj) / TWO_PI)
     out = np.sort(out)
     return out[out <= f_hi]
 
@@ -251,3 +252,265 @@ def test_clamped_beam_count_steps_by_one_across_each_clamped_frequency():
     above = clamped_beam_count(beam, roots * (1 + 1e-9))
     np.testing.assert_array_equal(below, np.arange(roots.size))
     np.testing.assert_array_equal(above, np.arange(1, roots.size + 1))
+
+
+# --------------------------------------------------------------------------- 3. the structure's count
+TIP = dict(mass=4.0, inertia=np.diag([0.03, 0.05, 0.08]))
+N_FE = 24                      # frame elements per beam for the FE counts (bands' edges in wide gaps)
+
+
+def _systems() -> dict:
+    """The structures of the count tests (each built afresh: the counter is cached on it)."""
+    from cases import simu_mstmm
+
+    return {
+        "cantilever": Chain([_beam()], start="clamped", end="free"),
+        "free-free beam": Chain([_beam()], start="free", end="free"),
+        "beam + tip body": Chain([_beam(), RigidBodyElement(**TIP)]),
+        "beam + absorber": Chain([_beam(), Absorber(0.5, (2e5, 3e5, 4e5))]),
+        "torsion without polar inertia": Chain([_beam(polar_inertia_per_length=0.0), RigidBodyElement(**TIP)]),
+        "SIMU": simu_mstmm.build(),
+    }
+
+
+_FE_CACHE: dict = {}
+
+
+def _fe_freqs(name: str, system, n: int = N_FE) -> np.ndarray:
+    if (name, n) not in _FE_CACHE:
+        _FE_CACHE[name, n] = fe_model(system, n).frequencies()
+    return _FE_CACHE[name, n]
+
+
+@pytest.mark.parametrize("name", ["cantilever", "free-free beam", "beam + tip body", "beam + absorber",
+                                  "torsion without polar inertia"])
+def test_mode_count_matches_the_fe_count_between_gap_edges(name):
+    """mode_count(f_lo, f_hi) against the number of FE frequencies (24 frame elements per
+    beam; FE converges from above, so band edges are taken in gaps of > 3 % between FE
+    frequencies, where the 12- and 24-element meshes agree on the count) for every pair of
+    gap edges up to 3 kHz, and from f_lo = 0 (rigid modes included)."""
+    system = _systems()[name]
+    fe = _fe_freqs(name, system)
+    edges = _gap_edges(fe[fe < 3000.0])
+    assert edges.size >= 5
+    coarse = fe_model(system, 12).frequencies()
+    for e in edges:                                   # the count of both meshes agrees at each edge
+        assert np.count_nonzero(coarse < e) == np.count_nonzero(fe < e)
+    for i, lo in enumerate(edges):
+        for hi in edges[i + 1:]:
+            assert mode_count(system, lo, hi) == np.count_nonzero((fe >= lo) & (fe < hi)), (lo, hi)
+    assert mode_count(system, 0.0, edges[-1]) == int(np.count_nonzero(fe < edges[-1]))
+
+
+def test_mode_count_of_a_cantilever_matches_the_analytic_frequencies():
+    """Clamped-free beam: the count below 300 frequencies up to 3 kHz equals the number of
+    analytic frequencies (1 + cos cosh = 0 in both planes, (2k-1) pi c / 2L of both rods)
+    below them."""
+    system = Chain([_beam()], start="clamped", end="free")
+    ref = _analytic_cantilever(4000.0)
+    f = np.linspace(1.0, 3000.0, 300)
+    f = f[np.min(np.abs(f[:, None] - ref[None, :]), axis=1) > 1e-6 * f]
+    np.testing.assert_array_equal(dynamic_stiffness(system).counts_below(f), np.searchsorted(ref, f))
+
+
+def test_count_is_continuous_across_a_clamped_member_frequency():
+    """Wittrick-Williams: at a clamped-clamped frequency of the member (no mode of the
+    cantilever there) J0 steps up and s{D} steps down by the same amount: J just below and
+    above equals the analytic cantilever count (bending 4.730, 7.853 in both planes, axial and
+    torsional pi c / L; GJ = 1.3e5 so that no clamped frequency is a cantilever one)."""
+    gj = 1.3e5
+    system = Chain([_beam(GJ=gj)], start="clamped", end="free")
+    ref = _analytic_cantilever(4000.0, gj=gj)
+    w_cc = [_w_of_lambda(x, EI, M, L) for EI in (EIY, EIZ) for x in _clamped_bending_roots(8.0)]
+    w_cc += [math.pi * math.sqrt(EA / M) / L, math.pi * math.sqrt(gj / RJ) / L]
+    f_cc = np.array([w for w in w_cc if w / TWO_PI < 4000.0]) / TWO_PI
+    assert f_cc.size == 6 and np.min(np.abs(f_cc[:, None] - ref[None, :])) > 0.4     # 1202.15 vs 1202.63 Hz
+    ds = dynamic_stiffness(system)
+    for rel in (1e-7, 1e-4):
+        np.testing.assert_array_equal(ds.counts_below(f_cc * (1 - rel)), np.searchsorted(ref, f_cc))
+        np.testing.assert_array_equal(ds.counts_below(f_cc * (1 + rel)), np.searchsorted(ref, f_cc))
+        np.testing.assert_array_equal(clamped_beam_count(_beam(GJ=gj), TWO_PI * f_cc * (1 + rel))
+                                      - clamped_beam_count(_beam(GJ=gj), TWO_PI * f_cc * (1 - rel)), 1)
+
+
+def test_free_free_beam_counts_its_six_rigid_modes_above_zero():
+    """A free-free beam has six rigid-body modes at 0 Hz (closed form): J(0) = 0, J = 6 just
+    above 0 (0.01 Hz) and 6 + the FE count of elastic modes below 500 Hz (436.1 Hz, the
+    first bending mode of the softer plane: 22.373 sqrt(EI/m) / (2 pi L^2))."""
+    system = Chain([_beam()], start="free", end="free")
+    assert dynamic_stiffness(system).counts_below(0.0)[0] == 0
+    assert mode_count(system, 0.0, 0.01) == 6
+    assert mode_count(system, 0.01, 430.0) == 0
+    f1 = 4.730040745 ** 2 * math.sqrt(EIZ / M) / (TWO_PI * L ** 2)
+    assert mode_count(system, 0.0, f1 * (1 + 1e-6)) == 7 and mode_count(system, 0.0, f1 * (1 - 1e-6)) == 6
+
+
+def test_torsion_without_polar_inertia_matches_the_quasi_static_closed_form():
+    """polar_inertia_per_length = 0: the beam's torsion is a massless spring GJ / L, the tip
+    body's Jxx gives one torsional mode at sqrt(GJ / (L Jxx)) / 2 pi = 291 Hz and no others."""
+    system = Chain([_beam(polar_inertia_per_length=0.0), RigidBodyElement(**TIP)])
+    ft = math.sqrt(GJ / (L * TIP["inertia"][0, 0])) / TWO_PI
+    fe = _fe_freqs("torsion without polar inertia", system)
+    assert np.min(np.abs(fe / ft - 1)) < 1e-9                   # FE has it, exactly (no beam mass in it)
+    assert mode_count(system, ft * (1 - 1e-6), ft * (1 + 1e-6)) == 1
+    assert mode_count(system, ft * (1 + 1e-6), ft * 1.05) == 0  # the next FE frequency is 417 Hz
+
+
+def test_simu_tree_count_matches_fe_over_5_to_400_hz():
+    """The SIMU tree (cases.simu_mstmm, seed 000 Figs 1-2): 17 natural frequencies in
+    5-400 Hz by FE (24 elements; edges 5 and 400 Hz far from any FE frequency) and in every
+    sub-band between gap edges."""
+    system = _systems()["SIMU"]
+    fe = _fe_freqs("SIMU", system)
+    assert np.min(np.abs(fe - 5.0)) > 1.0 and np.min(np.abs(fe - 400.0)) > 1.0
+    assert mode_count(system, 5.0, 400.0) == _fe_count(system, 5.0, 400.0, N_FE) == 17
+    edges = _gap_edges(fe[fe < 400.0], 0.01)
+    assert edges.size >= 5
+    ds = dynamic_stiffness(system)
+    np.testing.assert_array_equal(ds.counts_below(edges), [np.count_nonzero(fe < e) for e in edges])
+
+
+def _two_bodies_on_hinges():
+    """ground - hinge 1 - point body 1 - hinge 2 - point body 2 (bodies of zero length:
+    the hinges act at the centres of mass, the six directions decouple)."""
+    k1, k2 = np.array([1e5, 2e5, 3e5]), np.array([4e5, 1.5e5, 2.5e5])
+    t1, t2 = np.array([1e3, 2e3, 3e3]), np.array([2.5e3, 1.2e3, 4e3])
+    m1, m2 = 2.0, 0.7
+    J1, J2 = np.array([0.01, 0.02, 0.015]), np.array([0.004, 0.003, 0.006])
+    ch = Chain([Hinge(k1, t1), RigidBodyElement(m1, np.diag(J1)), Hinge(k2, t2), RigidBodyElement(m2, np.diag(J2))])
+    # K, M by hand: per direction the 2-DOF chain [[ka + kb, -kb], [-kb, kb]], diag(m1, m2)
+    Kd, Md = [], []
+    for ka, kb, ma, mb in [*zip(k1, k2, [m1] * 3, [m2] * 3), *zip(t1, t2, J1, J2)]:
+        Kd.append(np.array([[ka + kb, -kb], [-kb, kb]]))
+        Md.append(np.diag([ma, mb]))
+    lam = sla.eigh(sla.block_diag(*Kd), sla.block_diag(*Md), eigvals_only=True)
+    return ch, np.sqrt(lam) / TWO_PI
+
+
+def _body_on_offset_mounts():
+    """A rigid body on four offset spring-dampers (a SpringSet from ground to its centre of
+    mass): K from the springs' potential energy 1/2 sum k_i (u + theta x a)_i^2, built here."""
+    mounts = [SpringDamper((0.02, 0.1, 0.07), (1e5, 6e4, 5e4)), SpringDamper((-0.01, -0.1, 0.08), (8e4, 5e4, 7e4)),
+              SpringDamper((0.03, 0.09, -0.1), (1.2e5, 4e4, 6e4)), SpringDamper((0.0, -0.12, -0.09), (9e4, 7e4, 3e4))]
+    m, J = 1.5, np.array([[0.02, 0.001, 0.0], [0.001, 0.03, 0.002], [0.0, 0.002, 0.025]])
+    ch = Chain([SpringSet(mounts), RigidBodyElement(m, J)])
+    K = np.zeros((6, 6))
+    for mt in mounts:
+        a = np.array(mt.position)
+        # displacement of the mount point per unit u_j / theta_j: e_j, e_j x a
+        G = np.column_stack([*np.eye(3), *(np.cross(e, a) for e in np.eye(3))])
+        K += G.T @ np.diag(mt.stiffness) @ G
+    Mm = sla.block_diag(m * np.eye(3), J)
+    return ch, np.sqrt(sla.eigh(K, Mm, eigvals_only=True)) / TWO_PI
+
+
+@pytest.mark.parametrize("build", [_two_bodies_on_hinges, _body_on_offset_mounts])
+def test_count_of_springs_and_rigid_bodies_matches_eigh_of_k_and_m_by_hand(build):
+    """Springs and rigid bodies only (D = K - w^2 M exactly): J at 400 frequencies against the
+    number of generalized eigenvalues of K and M built here (scipy.linalg.eigh) below them."""
+    ch, ref = build()
+    assert np.all(np.diff(ref) > 1e-6 * ref[1:]) or build is _two_bodies_on_hinges
+    f = np.linspace(0.5, 1.3 * ref[-1], 400)
+    f = f[np.min(np.abs(f[:, None] - ref[None, :]), axis=1) > 1e-6 * f]
+    np.testing.assert_array_equal(dynamic_stiffness(ch).counts_below(f), np.searchsorted(ref, f))
+
+
+@pytest.mark.parametrize("kt, steps", [((1.2e3, 2.6e3, 3.3e3), [1, 1, 1, 1, 1, 1]),
+                                       ((1e3, 2e3, 3.3e3), [1, 3, 1, 1])])
+def test_count_of_a_point_body_on_a_hinge_steps_at_sqrt_k_over_m(kt, steps):
+    """Closed form: a point body m, J on a hinge has its six modes at sqrt(k_i / m) and
+    sqrt(k'_i / J_i); the count steps by each one's multiplicity there (relative 1e-7 either
+    side): six simple ones, or a triple root (y translation, x and y rotation at 316.2 rad/s)."""
+    k, m, J = (1e5, 2e5, 3e5), 2.0, (0.01, 0.02, 0.015)
+    ch = Chain([Hinge(k, kt), RigidBodyElement(m, np.diag(J))])
+    ref = np.unique(np.round(np.sqrt(np.r_[np.array(k) / m, np.array(kt) / np.array(J)]), 9)) / TWO_PI
+    ds = dynamic_stiffness(ch)
+    np.testing.assert_array_equal(ds.counts_below(ref * (1 - 1e-7)), np.cumsum([0] + steps)[:-1])
+    np.testing.assert_array_equal(ds.counts_below(ref * (1 + 1e-7)), np.cumsum(steps))
+
+
+def test_absorber_frequency_as_a_band_edge_is_counted():
+    """An absorber's own frequency sqrt(k_a / m_a) is a pole of det U_bar but not of the
+    count's D (the absorber mass is a DOF): J there is decided and equals the FE count (and
+    the eigenvalues of the 2-DOF body + absorber per direction, by hand)."""
+    m1, ma, ka = 2.0, 0.3, 1.5e4
+    kk = (8e4, 1.6e5, 2.4e5)
+    ch = Chain([Hinge(kk, (1e3,) * 3), RigidBodyElement(m1, np.diag([0.01] * 3)), Absorber(ma, (ka,) * 3)])
+    ref = []
+    for k in kk:
+        ref += list(np.sqrt(sla.eigh(np.array([[k + ka, -ka], [-ka, ka]]), np.diag([m1, ma]), eigvals_only=True)))
+    ref = np.sort(np.r_[ref, [math.sqrt(1e3 / 0.01)] * 3]) / TWO_PI
+    fa = math.sqrt(ka / ma) / TWO_PI
+    assert np.min(np.abs(ref - fa)) > 1.0
+    assert dynamic_stiffness(ch).count_below(fa) == np.searchsorted(ref, fa) == _fe_count(ch, 0.0, fa, 8)
+    assert mode_count(ch, 1.0, fa) + mode_count(ch, fa, 200.0) == mode_count(ch, 1.0, 200.0) == ref.size
+
+
+# --------------------------------------------------------------------------- 4. undecided points, unsupported systems
+def _one_dof():
+    """A point body (m = 2 kg) on a hinge: the x mode at sqrt(k/m) exactly, the others far."""
+    m, k = 2.0, 8e4
+    ch = Chain([Hinge((k, 4 * k, 9 * k), (1e4, 2e4, 3e4)), RigidBodyElement(m, np.diag([0.01, 0.02, 0.015]))])
+    ref = np.sort(np.sqrt([k / m, 4 * k / m, 9 * k / m, 1e4 / 0.01, 2e4 / 0.02, 3e4 / 0.015])) / TWO_PI
+    return ch, math.sqrt(k / m) / TWO_PI, ref
+
+
+def test_counts_below_raises_exactly_on_a_natural_frequency():
+    """On sqrt(k/m) / 2 pi (closed form) D is singular: the count is not decided there and
+    counts_below says so (ParameterError naming the frequency), as does mode_count."""
+    ch, f0, _ = _one_dof()
+    ds = dynamic_stiffness(ch)
+    with pytest.raises(ParameterError, match="singular"):
+        ds.counts_below([f0 * 0.5, f0])
+    with pytest.raises(ParameterError, match="singular"):
+        mode_count(ch, 1.0, f0)
+    with pytest.raises(ParameterError, match="finite and >= 0"):
+        ds.counts_below([-1.0])
+    with pytest.raises(ParameterError, match="finite and >= 0"):
+        ds.counts_below([np.nan])
+    with pytest.raises(ParameterError, match="f_lo"):
+        mode_count(ch, 10.0, 5.0)
+
+
+def test_counts_near_moves_off_a_natural_frequency_and_decides():
+    """counts_near moves the point on sqrt(k/m) by a relative 1e-10 4^k and returns the
+    count there, which is the closed-form count at the moved point; other points untouched."""
+    ch, f0, ref = _one_dof()
+    pts, js = dynamic_stiffness(ch).counts_near(np.array([f0 * 0.5, f0, f0 * 1.5]))
+    assert pts[0] == f0 * 0.5 and pts[2] == f0 * 1.5 and pts[1] != f0
+    assert abs(pts[1] / f0 - 1) < 1e-5
+    np.testing.assert_array_equal(js, np.searchsorted(ref, pts))
+    assert js[1] in (0, 1)
+
+
+def _feedback_chain():
+    """Two bodies, the second on mounts with displacement feedback of the first (eqs 11-12)."""
+    mounts = [SpringDamper((0.0, y, z), (1e5, 5e4, 5e4)) for y in (-0.1, 0.1) for z in (-0.1, 0.1)]
+    fb = Feedback(Point("b0"), kd=(2e4, 1e4, -1e4))
+    return Chain([Hinge((1e5, 2e5, 3e5), (1e3, 2e3, 3e3)), RigidBodyElement(1.0, np.diag([0.01] * 3)),
+                  SpringSet(mounts, feedback=fb), RigidBodyElement(0.5, np.diag([0.005] * 3))],
+                 names=["h0", "b0", "fb", "b1"])
+
+
+def test_unsupported_systems_give_a_reason_and_count_true_raises():
+    """Active feedback makes D non-symmetric (Wittrick-Williams needs a conservative
+    structure): unsupported() names it, DynamicStiffness / mode_count / count=True refuse it,
+    count='auto' falls back to the scan (mode_count None); a bad count value is refused."""
+    ch = _feedback_chain()
+    why = unsupported(ch)
+    assert why is not None and "feedback" in why and "'fb'" in why
+    assert unsupported(_one_dof()[0]) is None
+    assert "not a Chain or Tree" in unsupported(object())
+    with pytest.raises(ParameterError, match="feedback"):
+        DynamicStiffness(ch)
+    with pytest.raises(ParameterError, match="feedback"):
+        mode_count(ch, 1.0, 100.0)
+    with pytest.raises(ParameterError, match="count=True"):
+        solve_frequencies(ch, 1.0, 100.0, count=True)
+    for bad in ("maybe", 1, 0, None, "True"):
+        with pytest.raises(ParameterError, match="count must be"):
+            solve_frequencies(_one_dof()[0], 1.0, 100.0, count=bad)
+    res = solve_frequencies(ch, 1.0, 100.0)
+    assert res.mode_count is None and res.complete is None and res.grid.size == F.DEFAULT_GRID
+    fe = fe_model(ch, 1).frequencies()
+    np.testing.assert_allclose(res.frequencies, fe[(fe >= 1.0) & (fe <= 100.0)], rtol=1e-8)
