@@ -16,11 +16,11 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spl
 from scipy import optimize
 
-import workbench.mstmm.count as C
 import workbench.mstmm.frequencies as F
+import workbench.mstmm.kernel as _kernel
 from workbench.params import ParameterError
 from workbench.mstmm import (Absorber, Beam, Chain, Feedback, Hinge, Point, RigidBodyElement, SpringDamper,
-                             SpringSet, Tree, beam_element, fe_model, solve_frequencies)
+                             SpringSet, beam_element, fe_model, solve_frequencies)
 from workbench.mstmm.count import (DynamicStiffness, beam_dynamic_stiffness, clamped_beam_count,
                                    dynamic_stiffness, mode_count, unsupported)
 
@@ -67,7 +67,7 @@ def _w_of_lambda(lam: float, EI: float, m: float, length: float) -> float:
 def _clamped_bending_roots(x_max: float) -> np.ndarray:
     """Roots x > 0 of cos x cosh x = 1 below x_max by sign changes of cos x - 1/cosh x on a
     fine grid and brentq (no tabulated values, no asymptotic formula)."""
-    g = lambda x: np.cos(x) - 1 / np.cosh(x)          # noqa: E731
+    g = lambda x: np.cos(x) - 2 * np.exp(-x) / (1 + np.exp(-2 * x))     # noqa: E731  (1/cosh, no overflow)
     x = np.linspace(1.0, x_max, int(200 * x_max) + 2)
     v = g(x)
     i = np.nonzero(v[:-1] * v[1:] < 0)[0]
@@ -514,3 +514,269 @@ def test_unsupported_systems_give_a_reason_and_count_true_raises():
     assert res.mode_count is None and res.complete is None and res.grid.size == F.DEFAULT_GRID
     fe = fe_model(ch, 1).frequencies()
     np.testing.assert_allclose(res.frequencies, fe[(fe >= 1.0) & (fe <= 100.0)], rtol=1e-8)
+
+
+# --------------------------------------------------------------------------- 5. solve_frequencies with the count
+class _Spy:
+    """Records the results of frequencies._count_agrees (the first is the coarse scan's)."""
+
+    def __init__(self, monkeypatch) -> None:
+        self.calls: list[bool] = []
+        orig = F._count_agrees
+
+        def spy(*args):
+            out = orig(*args)
+            self.calls.append(bool(out))
+            return out
+
+        monkeypatch.setattr(F, "_count_agrees", spy)
+
+
+def _solve(system, f_lo, f_hi, **kw):
+    """solve_frequencies, failing on any warning (a complete result warns nothing)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        return solve_frequencies(system, f_lo, f_hi, **kw)
+
+
+def _check_counted(res, ref: np.ndarray, rtol: float) -> None:
+    assert res.complete is True and res.mode_count == ref.size
+    assert res.grid.size == max(F.COUNT_GRID_MIN, F.COUNT_GRID_PER_MODE * res.mode_count + 8)
+    np.testing.assert_allclose(res.frequencies, ref, rtol=rtol, atol=1e-9)
+
+
+def test_solve_with_the_count_cantilever_all_families_analytic():
+    """Clamped-free beam 1-3000 Hz, n_grid=None (4 points per counted mode + 8): complete,
+    and the frequencies are the analytic ones (1 + cos cosh = 0, (2k-1) pi c / 2L) to 1e-9."""
+    res = _solve(Chain([_beam()], start="clamped", end="free"), 1.0, 3000.0)
+    _check_counted(res, _analytic_cantilever(3000.0), 1e-9)
+
+
+@pytest.mark.parametrize("name, band, rtol", [("free-free beam", (0.0, 2000.0), 2e-3),
+                                              ("beam + tip body", (1.0, 2000.0), 2e-3),
+                                              ("beam + absorber", (1.0, 2000.0), 2e-3),
+                                              ("torsion without polar inertia", (1.0, 2000.0), 2e-3),
+                                              ("SIMU", (5.0, 400.0), 1e-5)])
+def test_solve_with_the_count_matches_fe(name, band, rtol):
+    """complete True, the counted number of modes, and the frequencies of the FE model (24
+    elements per beam: within its discretisation error; rigid modes at 0 Hz to 1e-2 Hz)."""
+    system = _systems()[name]
+    fe = _fe_freqs(name, system)
+    ref = fe[(fe >= band[0]) & (fe <= band[1])]
+    res = _solve(system, *band)
+    assert res.mode_count == ref.size and res.complete is True
+    assert res.grid.size == max(F.COUNT_GRID_MIN, F.COUNT_GRID_PER_MODE * res.mode_count + 8)
+    got = res.frequencies
+    rigid = ref < 0.1
+    np.testing.assert_allclose(got[rigid], 0.0, atol=1e-2)
+    np.testing.assert_allclose(got[~rigid], ref[~rigid], rtol=rtol)
+
+
+@pytest.mark.parametrize("build", [_two_bodies_on_hinges, _body_on_offset_mounts])
+def test_solve_with_the_count_springs_and_bodies_match_eigh_by_hand(build):
+    """Springs and rigid bodies: every frequency of eigh(K, M) built here, to 1e-10, on the
+    coarse grid of 4 points per counted mode + 8."""
+    ch, ref = build()
+    res = _solve(ch, 1.0, 1.05 * ref[-1])
+    _check_counted(res, ref, 1e-10)
+
+
+def test_solve_mode_exactly_at_an_absorber_frequency_is_recovered(monkeypatch):
+    """A y mode exactly at the x absorber's own frequency (a pole of det cancelling the
+    zero: no sign change, no dip): the coarse scan misses it (first _count_agrees False),
+    the count's refinement recovers it. Reference: the 2-DOF eigenvalues per direction,
+    by hand (numpy eigvals of M^-1 K)."""
+    m1, ma, kax = 2.0, 0.3, 1.5e4
+    kay, kaz = 2 * kax, 3 * kax
+    wax2 = kax / ma
+    ky = kay ** 2 / (kay - ma * wax2) - kay + m1 * wax2      # puts a y mode at sqrt(kax / ma)
+    kx, kz, kt = 1.2e5, 3e5, (1e3, 2e3, 3e3)
+    ch = Chain([Hinge((kx, ky, kz), kt), RigidBodyElement(m1, np.diag([0.01] * 3)), Absorber(ma, (kax, kay, kaz))])
+    ref = []
+    for k, ka in ((kx, kax), (ky, kay), (kz, kaz)):
+        ev = sla.eigh(np.array([[k + ka, -ka], [-ka, ka]]), np.diag([m1, ma]), eigvals_only=True)
+        ref += list(np.sqrt(ev))
+    ref = np.sort(np.r_[ref, np.sqrt(np.array(kt) / 0.01)]) / TWO_PI
+    assert np.min(np.abs(ref - math.sqrt(wax2) / TWO_PI)) < 1e-9 * ref[-1]
+    spy = _Spy(monkeypatch)
+    res = _solve(ch, 1.0, 150.0)
+    assert spy.calls[0] is False
+    _check_counted(res, ref, 1e-8)
+
+
+def test_solve_double_root_beside_a_simple_root_is_recovered(monkeypatch):
+    """Three bodies on hinges: a double root at 28.40 Hz 1.75 Hz above a simple one, and
+    more, against eigh of the FE model (no beams: exact); the coarse scan misses some."""
+    ch = Chain([Hinge((1e5, 2e5, 3e5), (1e3, 2e3, 3e3)), RigidBodyElement(2.0, np.diag([0.01, 0.02, 0.015])),
+                Hinge((1e6, 2e6, 3e6), (1e4, 2e4, 3e4)), RigidBodyElement(1.0, np.diag([0.01, 0.02, 0.015])),
+                Hinge((1e7, 2e7, 3e7), (1e5, 2e5, 3e5)), RigidBodyElement(0.5, np.diag([0.01, 0.02, 0.015]))])
+    ref = fe_model(ch, 1).frequencies()
+    spy = _Spy(monkeypatch)
+    res = _solve(ch, 1.0, 3000.0)
+    assert spy.calls[0] is False
+    _check_counted(res, ref, 1e-9)
+    assert any(r.multiplicity == 2 and abs(r.frequency - 28.4037) < 1e-3 for r in res.roots)
+
+
+def test_solve_symmetric_beam_double_roots_and_a_pair_1e_6_apart():
+    """A beam with EIy = EIz has double bending roots (listed twice); with EIy = EIz (1 + 2e-6)
+    each pair splits by 1e-6 (relative): both found, complete, against the analytic cantilever."""
+    for EIy in (EIZ, EIZ * (1 + 2e-6)):
+        res = _solve(Chain([_beam(EIy=EIy)]), 1.0, 2000.0)
+        ref = _analytic_cantilever(2000.0, EIy, EIZ)
+        _check_counted(res, ref, 1e-10)
+        if EIy == EIZ:
+            assert sum(r.multiplicity == 2 for r in res.roots) == 3
+        else:
+            assert all(r.multiplicity == 1 for r in res.roots)
+            assert np.min(np.diff(res.frequencies) / res.frequencies[1:]) < 1.5e-6
+
+
+def test_solve_two_roots_1e_6_apart_on_a_hinge():
+    """Point body on a hinge with k_y = k_x (1 + 2e-6): the two translation modes 1e-6 apart
+    (closed form sqrt(k / m)), on a coarse grid (n_grid=None: 32 points in 1-1000 Hz)."""
+    k, m = 8e4, 2.0
+    kk = (k, k * (1 + 2e-6), 9 * k)
+    ch = Chain([Hinge(kk, (1e4, 2e4, 3e4)), RigidBodyElement(m, np.diag([0.01, 0.02, 0.015]))])
+    ref = np.sort(np.sqrt(np.r_[np.array(kk) / m, 1e4 / 0.01, 2e4 / 0.02, 3e4 / 0.015])) / TWO_PI
+    res = _solve(ch, 1.0, 1000.0)
+    _check_counted(res, ref, 1e-10)
+
+
+@pytest.mark.parametrize("split", [1e-14, 1e-13, 1e-12, 1e-11, 1e-10, 1e-9])
+def test_never_complete_with_a_mode_missing_near_coincident_pair(split):
+    """k_y = k_x (1 + split): a pair of translation modes split/2 apart (closed form). The
+    count must never claim complete for a result that misses a mode: complete is True
+    exactly when all six closed-form frequencies are there, else a RuntimeWarning."""
+    k, m = 8e4, 2.0
+    kk = (k, k * (1 + split), 9 * k)
+    ch = Chain([Hinge(kk, (1e4, 2e4, 3e4)), RigidBodyElement(m, np.diag([0.01, 0.02, 0.015]))])
+    ref = np.sort(np.sqrt(np.r_[np.array(kk) / m, 1e4 / 0.01, 2e4 / 0.02, 3e4 / 0.015])) / TWO_PI
+    with warnings.catch_warnings(record=True) as rec:
+        warnings.simplefilter("always")
+        res = solve_frequencies(ch, 1.0, 1000.0)
+    assert res.mode_count == 6
+    found_all = res.frequencies.size == 6 and np.allclose(res.frequencies, ref, rtol=1e-9)
+    assert res.complete is found_all
+    assert any(issubclass(w.category, RuntimeWarning) and "Wittrick-Williams" in str(w.message)
+               for w in rec) is (not found_all)
+
+
+@pytest.mark.skipif(not _kernel.kernel_available(), reason="no C compiler for the MSTMM kernel")
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+@pytest.mark.xfail(strict=True, reason=(
+    "DEFECT (compiled route, the default where a compiler exists): a pair of modes 5e-14..5e-11 apart (k_y = k_x (1 + 1e-13..1e-10)) "
+    "is missed by the scan, and the count's nested refinement (_refine_by_count, COUNT_MAX_DEPTH 6 levels "
+    "of 15x) does not recover it: complete False + RuntimeWarning, 4 or 5 of 6 modes (the batched route "
+    "finds all 6; count=False on the compiled route misses them silently)"))
+@pytest.mark.parametrize("split", [1e-12, 1e-10])
+def test_near_coincident_pair_is_recovered_by_the_count(split):
+    """Closed form sqrt(k / m): six modes, the pair split/2 apart (see the test above)."""
+    k, m = 8e4, 2.0
+    kk = (k, k * (1 + split), 9 * k)
+    ch = Chain([Hinge(kk, (1e4, 2e4, 3e4)), RigidBodyElement(m, np.diag([0.01, 0.02, 0.015]))])
+    ref = np.sort(np.sqrt(np.r_[np.array(kk) / m, 1e4 / 0.01, 2e4 / 0.02, 3e4 / 0.015])) / TWO_PI
+    res = solve_frequencies(ch, 1.0, 1000.0, method="compiled")
+    assert res.complete is True
+    np.testing.assert_allclose(res.frequencies, ref, rtol=1e-9)
+
+
+def test_explicit_n_grid_keeps_its_size_and_the_count_still_checks():
+    """n_grid given: the grid has that size; the count still checks (complete, analytic)."""
+    res = _solve(Chain([_beam()]), 1.0, 2000.0, n_grid=25)
+    assert res.grid.size == 25 and res.complete is True
+    np.testing.assert_allclose(res.frequencies, _analytic_cantilever(2000.0), rtol=1e-9)
+
+
+def test_count_true_and_batched_route_agree_with_the_analytic_frequencies():
+    """count=True on a supported system, on the numpy (batched) route too."""
+    res = _solve(Chain([_beam()]), 1.0, 2000.0, count=True, method="batched")
+    assert res.method == "batched"
+    _check_counted(res, _analytic_cantilever(2000.0), 1e-9)
+
+
+def test_count_false_gives_no_count():
+    """count=False: the scan alone (mode_count None, complete None, DEFAULT_GRID points),
+    still the analytic frequencies."""
+    res = _solve(Chain([_beam()]), 1.0, 2000.0, count=False)
+    assert res.mode_count is None and res.complete is None and res.grid.size == F.DEFAULT_GRID
+    np.testing.assert_allclose(res.frequencies, _analytic_cantilever(2000.0), rtol=1e-9)
+
+
+def test_a_counter_claiming_one_more_mode_gives_complete_false_and_a_warning(monkeypatch):
+    """Forced mismatch: the counter claims one more mode above 250 Hz (between the analytic
+    96.9 and 429.5 Hz) that the structure does not have. The roots cannot match it:
+    complete False, a RuntimeWarning, mode_count one above the analytic number, and no
+    invented root (the analytic frequencies are returned)."""
+    orig = DynamicStiffness._counts
+
+    def lying(self, f):
+        out, why = orig(self, f)
+        return np.where((out >= 0) & (f > 250.0), out + 1, out), why
+
+    monkeypatch.setattr(DynamicStiffness, "_counts", lying)
+    ref = _analytic_cantilever(2000.0)
+    with pytest.warns(RuntimeWarning, match="do not match the Wittrick-Williams count"):
+        res = solve_frequencies(Chain([_beam()]), 1.0, 2000.0)
+    assert res.complete is False and res.mode_count == ref.size + 1
+    np.testing.assert_allclose(res.frequencies, ref, rtol=1e-9)
+
+
+def _massless_torsion_free_free():
+    """A free-free beam without polar inertia: its torsion is a massless, unrestrained
+    spring (a rotation of zero inertia at every frequency): degenerate. fe_model refuses it."""
+    return Chain([_beam(polar_inertia_per_length=0.0)], start="free", end="free")
+
+
+def test_degenerate_massless_torsion_is_refused_by_fe_and_undecided_by_the_count():
+    """The independent routes: fe_model raises ('massless part ... not held'), the count
+    is undecided (D singular) at every frequency."""
+    ch = _massless_torsion_free_free()
+    with pytest.raises(ParameterError, match="massless"):
+        fe_model(ch, 4)
+    _, js = dynamic_stiffness(ch).counts_near(np.array([1.0, 10.0, 100.0]))
+    np.testing.assert_array_equal(js, -1)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+@pytest.mark.xfail(strict=True, reason=(
+    "DEFECT solve_frequencies: with count=True, band edges where the count is undecided (counts_near "
+    "-1) silently drop the counter (mode_count None, complete None) instead of raising ParameterError"))
+def test_count_true_raises_where_the_count_is_undecided():
+    with pytest.raises(ParameterError):
+        solve_frequencies(_massless_torsion_free_free(), 1.0, 2.0, n_grid=20, count=True)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "DEFECT solve_frequencies (count='auto'): a degenerate system (massless unrestrained torsion, "
+    "D singular at every frequency, refused by fe_model) returns thousands of 'exact zero' roots (~6000 in "
+    "1-100 Hz, 116 in 1-2 Hz on 20 grid points) "
+    "with complete None and no warning, neither raising nor flagging"))
+def test_degenerate_system_is_refused_or_flagged():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            res = solve_frequencies(_massless_torsion_free_free(), 1.0, 2.0, n_grid=20)
+        except ParameterError:
+            return
+    assert res.complete is False
+
+
+@pytest.mark.xfail(strict=True, raises=ZeroDivisionError, reason=(
+    "DEFECT count._bending: lambda > ~372.5 (1/cosh underflows to 0): mode_count raises ZeroDivisionError "
+    "instead of counting (a 20 m beam at ~7 kHz)"))
+def test_mode_count_of_a_long_beam_at_high_lambda():
+    """A 20 m cantilever up to lambda = 400 in its softer plane: the count equals the
+    analytic count of clamped-free bending roots (1 + cos cosh = 0: x_k ~ (k - 1/2) pi) of both
+    planes plus the rods' (2k-1) pi c / 2L below the band edge."""
+    Lb = 20.0
+    beam = _beam(length=Lb)
+    f_hi = _w_of_lambda(400.0, EIZ, M, Lb) / TWO_PI
+    n = 0
+    for EI in (EIY, EIZ):
+        lam = (M * (TWO_PI * f_hi) ** 2 / EI) ** 0.25 * Lb
+        n += sum(1 for k in range(1, 200) if (k - 0.5) * math.pi < lam)    # cos cosh = -1: cos x = 0 here
+    for stiff, inert in ((EA, M), (GJ, RJ)):
+        z = TWO_PI * f_hi * Lb * math.sqrt(inert / stiff)
+        n += sum(1 for k in range(1, 10 ** 4) if (k - 0.5) * math.pi < z)
+    assert mode_count(Chain([beam]), 0.0, f_hi) == n
