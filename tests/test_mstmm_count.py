@@ -20,7 +20,7 @@ import workbench.mstmm.frequencies as F
 import workbench.mstmm.kernel as _kernel
 from workbench.params import ParameterError
 from workbench.mstmm import (Absorber, Beam, Chain, Feedback, Hinge, Point, RigidBodyElement, SpringDamper,
-                             SpringSet, beam_element, fe_model, solve_frequencies)
+                             SpringSet, Tree, beam_element, fe_model, solve_frequencies)
 from workbench.mstmm.count import (DynamicStiffness, beam_dynamic_stiffness, clamped_beam_count,
                                    dynamic_stiffness, mode_count, unsupported)
 
@@ -259,6 +259,18 @@ TIP = dict(mass=4.0, inertia=np.diag([0.03, 0.05, 0.08]))
 N_FE = 24                      # frame elements per beam for the FE counts (bands' edges in wide gaps)
 
 
+def _star(n_arms: int) -> Tree:
+    """n identical free arms on a hub at symmetric positions (a multi-input body: repeated
+    modes of symmetric branches), the hub on a stiff hinge to ground."""
+    els = {f"arm{i}": _beam(EIz=4.1e5, GJ=1.6e5) for i in range(n_arms)}
+    ang = 2 * np.pi * np.arange(n_arms) / n_arms
+    els["hub"] = RigidBodyElement(5.0, (0.02, 0.03, 0.03), inputs=[(-0.05, 0.05 * np.cos(a), 0.05 * np.sin(a))
+                                                                   for a in ang], output=(0.05, 0.0, 0.0))
+    els["mount"] = Hinge((5e7,) * 3, (2e6,) * 3)
+    links = [(f"arm{i}", "hub", i) for i in range(n_arms)] + [("hub", "mount")]
+    return Tree(els, links, start="free", end="clamped")
+
+
 def _systems() -> dict:
     """The structures of the count tests (each built afresh: the counter is cached on it)."""
     from cases import simu_mstmm
@@ -269,6 +281,8 @@ def _systems() -> dict:
         "beam + tip body": Chain([_beam(), RigidBodyElement(**TIP)]),
         "beam + absorber": Chain([_beam(), Absorber(0.5, (2e5, 3e5, 4e5))]),
         "torsion without polar inertia": Chain([_beam(polar_inertia_per_length=0.0), RigidBodyElement(**TIP)]),
+        "beam + point mass": Chain([_beam(), RigidBodyElement(4.0, np.zeros((3, 3)))]),
+        "star of four arms": _star(4),
         "SIMU": simu_mstmm.build(),
     }
 
@@ -283,7 +297,7 @@ def _fe_freqs(name: str, system, n: int = N_FE) -> np.ndarray:
 
 
 @pytest.mark.parametrize("name", ["cantilever", "free-free beam", "beam + tip body", "beam + absorber",
-                                  "torsion without polar inertia"])
+                                  "torsion without polar inertia", "beam + point mass", "star of four arms"])
 def test_mode_count_matches_the_fe_count_between_gap_edges(name):
     """mode_count(f_lo, f_hi) against the number of FE frequencies (24 frame elements per
     beam; FE converges from above, so band edges are taken in gaps of > 3 % between FE
@@ -291,7 +305,7 @@ def test_mode_count_matches_the_fe_count_between_gap_edges(name):
     gap edges up to 3 kHz, and from f_lo = 0 (rigid modes included)."""
     system = _systems()[name]
     fe = _fe_freqs(name, system)
-    edges = _gap_edges(fe[fe < 3000.0])
+    edges = _gap_edges(fe[fe < 3000.0], 0.01 if name.startswith("star") else 0.03)
     assert edges.size >= 5
     coarse = fe_model(system, 12).frequencies()
     for e in edges:                                   # the count of both meshes agrees at each edge
@@ -302,12 +316,13 @@ def test_mode_count_matches_the_fe_count_between_gap_edges(name):
     assert mode_count(system, 0.0, edges[-1]) == int(np.count_nonzero(fe < edges[-1]))
 
 
-def test_mode_count_of_a_cantilever_matches_the_analytic_frequencies():
+@pytest.mark.parametrize("rj", [RJ, 0.0])
+def test_mode_count_of_a_cantilever_matches_the_analytic_frequencies(rj):
     """Clamped-free beam: the count below 300 frequencies up to 3 kHz equals the number of
-    analytic frequencies (1 + cos cosh = 0 in both planes, (2k-1) pi c / 2L of both rods)
-    below them."""
-    system = Chain([_beam()], start="clamped", end="free")
-    ref = _analytic_cantilever(4000.0)
+    analytic frequencies (1 + cos cosh = 0 in both planes, (2k-1) pi c / 2L of both rods;
+    no torsion modes without polar inertia) below them."""
+    system = Chain([_beam(polar_inertia_per_length=rj)], start="clamped", end="free")
+    ref = _analytic_cantilever(4000.0, rj=rj)
     f = np.linspace(1.0, 3000.0, 300)
     f = f[np.min(np.abs(f[:, None] - ref[None, :]), axis=1) > 1e-6 * f]
     np.testing.assert_array_equal(dynamic_stiffness(system).counts_below(f), np.searchsorted(ref, f))
@@ -556,6 +571,8 @@ def test_solve_with_the_count_cantilever_all_families_analytic():
                                               ("beam + tip body", (1.0, 2000.0), 2e-3),
                                               ("beam + absorber", (1.0, 2000.0), 2e-3),
                                               ("torsion without polar inertia", (1.0, 2000.0), 2e-3),
+                                              ("beam + point mass", (1.0, 2000.0), 2e-3),
+                                              ("star of four arms", (1.0, 800.0), 1e-3),
                                               ("SIMU", (5.0, 400.0), 1e-5)])
 def test_solve_with_the_count_matches_fe(name, band, rtol):
     """complete True, the counted number of modes, and the frequencies of the FE model (24
@@ -780,3 +797,33 @@ def test_mode_count_of_a_long_beam_at_high_lambda():
         z = TWO_PI * f_hi * Lb * math.sqrt(inert / stiff)
         n += sum(1 for k in range(1, 10 ** 4) if (k - 0.5) * math.pi < z)
     assert mode_count(Chain([beam]), 0.0, f_hi) == n
+
+
+# --------------------------------------------------------------------------- bad input
+def _bad_input_cases():
+    beam, ch = _beam(), Chain([_beam()])
+    ok = [("mode_count nan f_hi", lambda: mode_count(ch, 1.0, np.nan), ParameterError, "f_hi"),
+          ("mode_count empty band", lambda: mode_count(ch, 2.0, 2.0), ParameterError, "f_lo < f_hi"),
+          ("counts_below inf", lambda: dynamic_stiffness(ch).counts_below([np.inf]), ParameterError, "finite")]
+    defect = [
+        ("beam_dynamic_stiffness negative omega", lambda: beam_dynamic_stiffness(beam, -5.0), ParameterError, "omega"),
+        ("clamped_beam_count negative omega", lambda: clamped_beam_count(beam, -5.0), ParameterError, "omega"),
+        ("beam_dynamic_stiffness nan omega", lambda: beam_dynamic_stiffness(beam, np.nan), ParameterError, "omega"),
+        ("beam_dynamic_stiffness not a Beam", lambda: beam_dynamic_stiffness("beam", 5.0), TypeError, "Beam"),
+        ("mode_count not a Tree", lambda: mode_count(object(), 1.0, 2.0), TypeError, "Chain or Tree"),
+        ("DynamicStiffness of a Beam", lambda: DynamicStiffness(beam), TypeError, "Chain or Tree"),
+        ("mode_count string f_lo", lambda: mode_count(ch, "a", 1.0), TypeError, "f_lo"),
+    ]
+    why = ("DEFECT input checks (common.md: ValueError / TypeError naming the argument): negative omega is "
+           "accepted as |omega|, NaN gives 'cannot convert float NaN to integer', a non-Beam / non-Tree an "
+           "AttributeError (mode_count fingerprints before checking), DynamicStiffness(Beam) a ValueError, "
+           "mode_count('a', ...) a TypeError not naming f_lo")
+    return ([pytest.param(*c[1:], id=c[0]) for c in ok]
+            + [pytest.param(*c[1:], id=c[0], marks=pytest.mark.xfail(strict=True, reason=why)) for c in defect])
+
+
+@pytest.mark.parametrize("call, exc, match", _bad_input_cases())
+def test_bad_input_is_refused_naming_the_argument(call, exc, match):
+    """Bad input raises ParameterError (a ValueError) or TypeError naming the argument."""
+    with pytest.raises(exc, match=match):
+        call()
