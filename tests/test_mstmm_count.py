@@ -827,3 +827,54 @@ def test_bad_input_is_refused_naming_the_argument(call, exc, match):
     """Bad input raises ParameterError (a ValueError) or TypeError naming the argument."""
     with pytest.raises(exc, match=match):
         call()
+
+
+def _three_bodies_with_an_absorber() -> Chain:
+    """Three bodies on hinges with an absorber on the second (no beams: FE is exact): modes
+    at 56.0648, 56.2825 and 56.3582 Hz, 0.1-0.4 % apart."""
+    return Chain([
+        Hinge((324378.59747482993, 324378.59747482993, 14288.805988362734),
+              (233.63852654328426, 405.355488777911, 785.2924977106361)),
+        RigidBodyElement(2.6791472163290964, np.diag([0.007172715076216628, 0.009543707768147182,
+                                                      0.008631622452270784])),
+        Hinge((10152.043823739124, 10152.043823739124, 30970.748567060924),
+              (3971.761818974552, 2358.616324143277, 265.9686210805405)),
+        RigidBodyElement(0.5855740395043255, np.diag([0.009723977970514365, 0.007140154266463009,
+                                                      0.008719291069078183]), 0.05),
+        Absorber(0.12095328944485896, (5434.755646552575, 34047.26676965308, 3719.0777109635173)),
+        Hinge((493450.0848297561, 14750.16993600685, 35360.07347621151),
+              (1645.1164268606187, 422.27348560698056, 1810.5384776921067)),
+        RigidBodyElement(0.9009699794610663, np.diag([0.009385799080513289, 0.007220844298527782,
+                                                      0.008944295123304606]), 0.05)])
+
+
+@pytest.mark.parametrize("method", ["batched"] + (["compiled"] if _kernel.kernel_available() else []))
+@pytest.mark.parametrize("shift", [1e-7, -1e-7])
+def test_band_edge_just_beside_a_root_among_close_roots(method, shift):
+    """f_hi a relative 1e-7 beside the 56.2825 Hz mode (FE, exact here), which lies 0.2 Hz
+    above another: complete, and the FE frequencies in the band."""
+    fe = fe_model(_three_bodies_with_an_absorber(), 1).frequencies()
+    lo, hi = fe[3], fe[12] * (1 + shift)
+    res = _solve(_three_bodies_with_an_absorber(), lo, hi, method=method)
+    ref = fe[(fe >= lo * (1 - 1e-9)) & (fe <= hi)]
+    assert res.complete is True and res.mode_count == ref.size
+    np.testing.assert_allclose(res.frequencies, ref, rtol=1e-9)
+
+
+@pytest.mark.parametrize("method", ["batched", pytest.param("compiled", marks=[
+    pytest.mark.skipif(not _kernel.kernel_available(), reason="no C compiler for the MSTMM kernel"),
+    pytest.mark.filterwarnings("ignore::RuntimeWarning"),
+    pytest.mark.xfail(strict=True, reason=(
+        "DEFECT (compiled route): f_hi exactly on the 56.2825 Hz mode (the FE eigenvalue), 0.2 Hz above "
+        "another mode: the edge mode is missed (9 of 10) and the count's refinement does not recover it "
+        "(complete False + RuntimeWarning: honest, but a missed mode; the batched route finds all 10)"))])])
+def test_root_exactly_on_the_upper_band_edge_among_close_roots(method):
+    """FE (exact: no beams) gives the 10 modes in [fe[3], fe[12]] with the band's upper edge
+    exactly on fe[12]."""
+    fe = fe_model(_three_bodies_with_an_absorber(), 1).frequencies()
+    lo, hi = fe[3], fe[12]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = solve_frequencies(_three_bodies_with_an_absorber(), lo, hi, method=method)
+    assert res.complete is True and res.mode_count == 10
+    np.testing.assert_allclose(res.frequencies, fe[3:13], rtol=1e-9)
