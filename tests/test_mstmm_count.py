@@ -878,3 +878,34 @@ def test_root_exactly_on_the_upper_band_edge_among_close_roots(method):
         res = solve_frequencies(_three_bodies_with_an_absorber(), lo, hi, method=method)
     assert res.complete is True and res.mode_count == 10
     np.testing.assert_allclose(res.frequencies, fe[3:13], rtol=1e-9)
+
+
+def _soft_x_on_stiff_hinge():
+    """A point body on a hinge soft in x (1e3 N/m) and 1e5 x stiffer in y, z: the x mode's
+    pivot of D is below the count's rounding tolerance within ~5e-9 (relative) of sqrt(k_x/m)."""
+    m, kk, kt, J = 2.0, (1e3, 1e8, 2e8), (1e6, 2e6, 3e6), (0.01, 0.02, 0.015)
+    ch = Chain([Hinge(kk, kt), RigidBodyElement(m, np.diag(J))])
+    ref = np.sort(np.sqrt(np.r_[np.array(kk) / m, np.array(kt) / np.array(J)])) / TWO_PI
+    return ch, ref, math.sqrt(kk[0] / m) / TWO_PI
+
+
+def test_lower_band_edge_on_a_root_the_scan_alone_keeps_it():
+    """The band is closed: f_lo exactly on sqrt(k_x / m) (closed form) keeps that mode
+    (count=False, the scan alone)."""
+    ch, ref, fx = _soft_x_on_stiff_hinge()
+    res = _solve(ch, fx, 3 * ref[-1], count=False)
+    np.testing.assert_allclose(res.frequencies, ref, rtol=1e-10)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "DEFECT false complete=True: f_lo exactly on a mode whose D pivot is within the rounding tolerance at "
+    "f_lo (1 - COUNT_EDGE): counts_near moves that lower count edge UP first (f (1 + rel 4^k)), across the "
+    "mode into the band, so the count excludes it, the roots are filtered at the moved edge, the mode at "
+    "f_lo is dropped and complete is True (5 of 6 closed-form modes; count=False keeps all 6)"))
+@pytest.mark.parametrize("method", ["batched"] + (["compiled"] if _kernel.kernel_available() else []))
+def test_lower_band_edge_on_a_root_is_kept_with_the_count(method):
+    """Closed form: all six modes sqrt(k_i / m), sqrt(k'_i / J_i) in [sqrt(k_x/m)/2pi, 3 f_max]."""
+    ch, ref, fx = _soft_x_on_stiff_hinge()
+    res = solve_frequencies(ch, fx, 3 * ref[-1], method=method)
+    assert res.mode_count == 6
+    np.testing.assert_allclose(res.frequencies, ref, rtol=1e-10)
