@@ -829,6 +829,7 @@ def test_bad_input_is_refused_naming_the_argument(call, exc, match):
         call()
 
 
+# --------------------------------------------------------------------------- 6. band edges on or beside roots
 def _three_bodies_with_an_absorber() -> Chain:
     """Three bodies on hinges with an absorber on the second (no beams: FE is exact): modes
     at 56.0648, 56.2825 and 56.3582 Hz, 0.1-0.4 % apart."""
