@@ -1,0 +1,912 @@
+"""The Wittrick-Williams count (workbench/mstmm/count.py) and its use in solve_frequencies.
+
+Every check is against an independent route: the beam's exact dynamic stiffness against
+the dynamic condensation of a fine frame-element mesh (fem.beam_element) and against the
+transfer matrix of Beam.transfer_at (Krylov functions, seed 000 eqs 2-4); the clamped count
+against brute-force roots of cos x cosh x = 1 and n pi; the structure's count against the
+eigenvalues of finite-element models (fe_model, converging from above), of M and K built
+here by hand, and closed forms sqrt(k/m)."""
+import math
+import warnings
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spl
+from scipy import optimize
+
+import workbench.mstmm.frequencies as F
+import workbench.mstmm.kernel as _kernel
+from workbench.params import ParameterError
+from workbench.mstmm import (Absorber, Beam, Chain, Feedback, Hinge, Point, RigidBodyElement, SpringDamper,
+                             SpringSet, Tree, beam_element, fe_model, solve_frequencies)
+from workbench.mstmm.count import (DynamicStiffness, beam_dynamic_stiffness, clamped_beam_count,
+                                   dynamic_stiffness, mode_count, unsupported)
+
+L, EA, EIY, EIZ, GJ, M, RJ = 1.0, 2e8, 3e5, 1.5e5, 1e5, 10.0, 0.02
+TWO_PI = 2 * np.pi
+
+
+# --------------------------------------------------------------------------- independent routes
+def _fe_condensed(beam: Beam, w: float, n: int) -> np.ndarray:
+    """K - w^2 M of ``n`` frame elements (fem.beam_element, consistent mass), the interior
+    nodes condensed out: D = Dbb - Dbi Dii^-1 Dib on the 12 end DOFs (sparse LU)."""
+    Ke, Me = beam_element(beam, beam.length / n)
+    De = Ke - w * w * Me
+    N = 6 * (n + 1)
+    r, c = (a.ravel() for a in np.meshgrid(np.arange(12), np.arange(12), indexing="ij"))
+    rows = np.concatenate([6 * i + r for i in range(n)])
+    cols = np.concatenate([6 * i + c for i in range(n)])
+    D = sp.csr_matrix((np.tile(De[r, c], n), (rows, cols)), shape=(N, N))
+    b, i = np.r_[0:6, N - 6:N], np.r_[6:N - 6]
+    Dbb, Dbi = D[b][:, b].toarray(), D[b][:, i]
+    Dib, Dii = D[i][:, b].toarray(), D[i][:, i].tocsc()
+    return Dbb - Dbi @ spl.splu(Dii).solve(Dib)
+
+
+def _transfer_stiffness(beam: Beam, w: float) -> np.ndarray:
+    """Dynamic stiffness from the transfer matrix Z_O = U Z_I of Beam.transfer_at (state:
+    6 displacements d, then [M; Q]: what the downstream part exerts on the upstream one).
+    The end loads on the beam (DOF order force, moment) are F_I = -P f_I, F_O = P f_O with
+    P swapping [M; Q] to [Q; M]; d_O = Udd d_I + Udf f_I, f_O = Ufd d_I + Uff f_I solved for
+    the loads."""
+    U = beam.transfer_at(w, beam.length)[0]
+    Udd, Udf, Ufd, Uff = U[:6, :6], U[:6, 6:], U[6:, :6], U[6:, 6:]
+    P = np.zeros((6, 6))
+    P[0:3, 3:6] = P[3:6, 0:3] = np.eye(3)
+    X = np.linalg.inv(Udf)
+    return np.block([[P @ X @ Udd, -P @ X], [P @ (Ufd - Uff @ X @ Udd), P @ Uff @ X]])
+
+
+def _w_of_lambda(lam: float, EI: float, m: float, length: float) -> float:
+    """omega [rad/s] at which the bending argument lambda = (m w^2 / EI)^(1/4) L."""
+    return lam ** 2 * math.sqrt(EI / m) / length ** 2
+
+
+def _clamped_bending_roots(x_max: float) -> np.ndarray:
+    """Roots x > 0 of cos x cosh x = 1 below x_max by sign changes of cos x - 1/cosh x on a
+    fine grid and brentq (no tabulated values, no asymptotic formula)."""
+    g = lambda x: np.cos(x) - 2 * np.exp(-x) / (1 + np.exp(-2 * x))     # noqa: E731  (1/cosh, no overflow)
+    x = np.linspace(1.0, x_max, int(200 * x_max) + 2)
+    v = g(x)
+    i = np.nonzero(v[:-1] * v[1:] < 0)[0]
+    return np.array([optimize.brentq(g, x[k], x[k + 1], xtol=1e-14) for k in i])
+
+
+def _brute_clamped_count(beam: Beam, w: float) -> int:
+    """Clamped-clamped frequencies below w: bending roots of cos cosh = 1 in each plane
+    (its own EI), n pi for the axial and the torsional rod (z = w L sqrt(inertia/stiff))."""
+    n = 0
+    for EI in (beam.EIy, beam.EIz):
+        lam = (beam.mass_per_length * w * w / EI) ** 0.25 * beam.length
+        n += int(np.count_nonzero(_clamped_bending_roots(lam + 10.0) < lam))
+    for stiff, inert in ((beam.EA, beam.mass_per_length), (beam.GJ, beam.polar_inertia_per_length)):
+        z = w * beam.length * math.sqrt(inert / stiff)
+        n += sum(1 for k in range(1, int(z / math.pi) + 3) if k * math.pi < z)
+    return n
+
+
+def _fe_count(system, f_lo: float, f_hi: float, n: int) -> int:
+    """Number of FE natural frequencies (n elements per beam) in [f_lo, f_hi) Hz."""
+    f = fe_model(system, n).frequencies()
+    return int(np.count_nonzero((f >= f_lo) & (f < f_hi)))
+
+
+def _gap_edges(f: np.ndarray, rel_gap: float = 0.03) -> np.ndarray:
+    """Midpoints of the gaps between consecutive frequencies wider than ``rel_gap``: band
+    edges far from any natural frequency."""
+    f = np.sort(f[f > 1.0])                  # not the rigid modes' rounding noise near 0
+    gaps = (f[1:] - f[:-1]) > rel_gap * f[1:]
+    return 0.5 * (f[:-1] + f[1:])[gaps]
+
+
+def _cantilever_roots(n: int) -> np.ndarray:
+    """Roots of 1 + cos x cosh x = 0 (clamped-free bending), by brentq."""
+    g = lambda b: 1 + np.cos(b) * np.cosh(b)          # noqa: E731
+    return np.array([optimize.brentq(g, (k - 0.5) * np.pi - 0.6, (k - 0.5) * np.pi + 0.6, xtol=1e-15)
+                     for k in range(1, n + 1)])
+
+
+def _analytic_cantilever(f_hi: float, EIy: float = EIY, EIz: float = EIZ, rj: float = RJ,
+                         gj: float = GJ) -> np.ndarray:
+    """Clamped-free beam L: bending b^2 sqrt(EI/m)/L^2 (both planes), rods (2k-1) pi/(2L) c [Hz]."""
+    out = [b ** 2 / L ** 2 * math.sqrt(EI / M) / TWO_PI for EI in (EIy, EIz) for b in _cantilever_roots(8)]
+    for k in range(1, 10):
+        out.append((2 * k - 1) * np.pi / (2 * L) * math.sqrt(EA / M) / TWO_PI)
+        if rj > 0:
+            out.append((2 * k - 1) * np.pi / (2 * L) * math.sqrt(gj / rj) / TWO_PI)
+    out = np.sort(out)
+    return out[out <= f_hi]
+
+
+def _beam(**kw) -> Beam:
+    p = dict(length=L, EA=EA, EIy=EIY, EIz=EIZ, GJ=GJ, mass_per_length=M, polar_inertia_per_length=RJ)
+    p.update(kw)
+    return Beam(**p)
+
+
+# --------------------------------------------------------------------------- 1. one beam
+@pytest.mark.parametrize("lam", [0.3, 2.0, 10.0, 50.0, 300.0])
+def test_beam_dynamic_stiffness_is_symmetric(lam):
+    """Reciprocity (Maxwell-Betti): D = D^T for a conservative member, at any lambda."""
+    beam = _beam(EIz=0.5 * EIY)
+    D = beam_dynamic_stiffness(beam, _w_of_lambda(lam, beam.EIz, M, L))
+    assert D.shape == (12, 12) and np.all(np.isfinite(D))
+    np.testing.assert_allclose(D, D.T, rtol=0, atol=1e-13 * np.abs(D).max())
+
+
+def test_beam_dynamic_stiffness_at_low_frequency_is_k_minus_w2_m_to_order_w4():
+    """As w -> 0 the exact D equals the frame element's K - w^2 M (consistent mass, one
+    element over the whole beam, fem.beam_element) up to O(w^4) = O(lambda^8): halving
+    lambda (w / 4) cuts the difference ~256x (lambda 1.6 -> 0.4, above the closed form's own
+    switch to the element matrices at lambda = 1e-2, where rounding is not yet dominant)."""
+    beam = _beam()
+    K, Mm = beam_element(beam, L)
+    errs = []
+    for lam in (1.6, 0.8, 0.4):
+        w = _w_of_lambda(lam, EIZ, M, L)           # lambda of the softer plane (EIz)
+        D = beam_dynamic_stiffness(beam, w)
+        errs.append(np.abs(D - (K - w * w * Mm)).max() / np.abs(K).max())
+    ratios = np.array(errs[:-1]) / np.array(errs[1:])
+    assert np.all((ratios > 200) & (ratios < 320)), (errs, ratios)
+    assert errs[-1] < 1e-8
+
+
+@pytest.mark.parametrize("lam, n, rtol", [(2.0, 256, 2e-8), (10.0, 512, 4e-9), (50.0, 1024, 2e-9)])
+def test_beam_dynamic_stiffness_equals_the_condensed_fine_mesh(lam, n, rtol):
+    """D of a fine frame-element mesh (K - w^2 M of n elements) condensed onto the end DOFs
+    converges to the exact D (error O(h^4)); the rods' z = 0.32 and bending lambda as given."""
+    w = _w_of_lambda(lam, EIZ, M, L)
+    beam = _beam(EA=1e8 * (w / 1e3) ** 2, GJ=1e5 * (w / 1e3) ** 2)      # z = 0.32 for both rods
+    D = beam_dynamic_stiffness(beam, w)
+    Df = _fe_condensed(beam, w, n)
+    assert np.abs(Df - D).max() <= rtol * np.abs(D).max()
+
+
+def test_beam_dynamic_stiffness_at_lambda_300_by_the_mesh_error_trend():
+    """lambda = 300 (near a clamped frequency: cos 300 = -0.022, large entries): the
+    condensed mesh's error falls ~16x per doubling of the mesh (O(h^4)) towards the exact D,
+    ending below 1e-5 of its largest entry with 4096 elements."""
+    w = _w_of_lambda(300.0, EIZ, M, L)
+    beam = _beam(EA=1e8 * (w / 1e3) ** 2, GJ=1e5 * (w / 1e3) ** 2)
+    D = beam_dynamic_stiffness(beam, w)
+    errs = [np.abs(_fe_condensed(beam, w, n) - D).max() / np.abs(D).max() for n in (1024, 2048, 4096)]
+    assert 10 < errs[0] / errs[1] < 20 and 10 < errs[1] / errs[2] < 20, errs
+    assert errs[-1] < 1e-5
+
+
+@pytest.mark.parametrize("lam, rtol", [(0.5, 1e-12), (2.0, 1e-12), (5.0, 1e-11), (10.0, 1e-8)])
+def test_beam_dynamic_stiffness_equals_the_transfer_matrix_of_seed_000(lam, rtol):
+    """The end loads from Beam.transfer_at (Krylov functions, seed 000 eqs 2-4) solved for
+    the end displacements (_transfer_stiffness); EIy != EIz, L != 1, every family dynamic.
+    Up to lambda = 10 (beyond, the transfer matrix's cosh growth cancels)."""
+    beam = _beam(length=1.3, EIy=2.3 * EIZ)
+    w = _w_of_lambda(lam, EIZ, M, 1.3)
+    D = beam_dynamic_stiffness(beam, w)
+    np.testing.assert_allclose(_transfer_stiffness(beam, w), D, rtol=0, atol=rtol * np.abs(D).max())
+
+
+def test_beam_dynamic_stiffness_stacks_over_an_array():
+    """An array of omegas gives (N, 12, 12), each the same as its scalar evaluation's
+    transfer-matrix route (independent check of every slice)."""
+    beam = _beam(length=1.3, EIy=2.3 * EIZ)
+    ws = np.array([_w_of_lambda(x, EIZ, M, 1.3) for x in (0.5, 2.0, 5.0)])
+    D = beam_dynamic_stiffness(beam, ws)
+    assert D.shape == (3, 12, 12)
+    for k, w in enumerate(ws):
+        np.testing.assert_allclose(_transfer_stiffness(beam, w), D[k], rtol=0, atol=1e-11 * np.abs(D[k]).max())
+
+
+_UNDERFLOW = pytest.mark.xfail(strict=True, raises=ZeroDivisionError, reason=(
+    "DEFECT count._bending: 1/cosh(lambda) = t underflows to 0 for lambda > ~372.5 "
+    "(exp(-2 lambda) = 0) and 'one_minus = 1.0 - c / t' divides by zero"))
+
+
+@pytest.mark.parametrize("lam", [370.0, pytest.param(373.0, marks=_UNDERFLOW), pytest.param(1e3, marks=_UNDERFLOW)])
+def test_beam_dynamic_stiffness_stays_finite_at_huge_lambda(lam):
+    """The closed forms are scaled by cosh lambda so that they stay finite for any lambda
+    (the module's promise); the clamped count there matches the brute-force count."""
+    beam = _beam(EIy=EIZ)
+    w = _w_of_lambda(lam, EIZ, M, L)
+    D = beam_dynamic_stiffness(beam, w)
+    assert np.all(np.isfinite(D))
+    assert clamped_beam_count(beam, w) == _brute_clamped_count(beam, w)
+
+
+# --------------------------------------------------------------------------- 2. clamped count
+def test_clamped_bending_roots_are_the_known_ones():
+    """Sanity of the brute-force route: 4.7300, 7.8532, 10.9956 (Blevins, Formulas for
+    natural frequency and mode shape, table 8-1, clamped-clamped)."""
+    np.testing.assert_allclose(_clamped_bending_roots(12.0), [4.7300, 7.8532, 10.9956], atol=1e-4)
+
+
+def test_clamped_beam_count_matches_brute_force_over_a_range():
+    """EIy != EIz (two bending families), axial and torsional rods with clamped frequencies
+    in range: the count at 60 frequencies up to 5 kHz against the brute-force count."""
+    beam = _beam(EA=2e7, GJ=2e3)
+    ws = TWO_PI * np.linspace(3.0, 5000.0, 60)
+    got = clamped_beam_count(beam, ws)
+    assert got.shape == ws.shape
+    want = [_brute_clamped_count(beam, w) for w in ws]
+    np.testing.assert_array_equal(got, want)
+    assert want[-1] > 10
+    assert clamped_beam_count(beam, float(ws[7])) == want[7] and isinstance(clamped_beam_count(beam, 1.0), int)
+
+
+def test_clamped_beam_count_steps_by_one_across_each_clamped_frequency():
+    """Just below / above (relative 1e-9) each clamped frequency of every family (bending
+    roots of cos cosh = 1 in both planes, n pi of both rods) the count steps by one."""
+    beam = _beam(EA=2e7, GJ=2e3)
+    w_max = TWO_PI * 3000.0
+    roots = []
+    for EI in (beam.EIy, beam.EIz):
+        lam_max = (M * w_max ** 2 / EI) ** 0.25 * L
+        roots += [_w_of_lambda(x, EI, M, L) for x in _clamped_bending_roots(lam_max)]
+    for stiff, inert in ((beam.EA, M), (beam.GJ, RJ)):
+        c = math.sqrt(stiff / inert) / L
+        roots += [k * math.pi * c for k in range(1, 50) if k * math.pi * c < w_max]
+    roots = np.sort(roots)
+    assert np.min(np.diff(roots) / roots[1:]) > 1e-6 and roots.size > 10
+    below = clamped_beam_count(beam, roots * (1 - 1e-9))
+    above = clamped_beam_count(beam, roots * (1 + 1e-9))
+    np.testing.assert_array_equal(below, np.arange(roots.size))
+    np.testing.assert_array_equal(above, np.arange(1, roots.size + 1))
+
+
+# --------------------------------------------------------------------------- 3. the structure's count
+TIP = dict(mass=4.0, inertia=np.diag([0.03, 0.05, 0.08]))
+N_FE = 24                      # frame elements per beam for the FE counts (bands' edges in wide gaps)
+
+
+def _star(n_arms: int) -> Tree:
+    """n identical free arms on a hub at symmetric positions (a multi-input body: repeated
+    modes of symmetric branches), the hub on a stiff hinge to ground."""
+    els = {f"arm{i}": _beam(EIz=4.1e5, GJ=1.6e5) for i in range(n_arms)}
+    ang = 2 * np.pi * np.arange(n_arms) / n_arms
+    els["hub"] = RigidBodyElement(5.0, (0.02, 0.03, 0.03), inputs=[(-0.05, 0.05 * np.cos(a), 0.05 * np.sin(a))
+                                                                   for a in ang], output=(0.05, 0.0, 0.0))
+    els["mount"] = Hinge((5e7,) * 3, (2e6,) * 3)
+    links = [(f"arm{i}", "hub", i) for i in range(n_arms)] + [("hub", "mount")]
+    return Tree(els, links, start="free", end="clamped")
+
+
+def _systems() -> dict:
+    """The structures of the count tests (each built afresh: the counter is cached on it)."""
+    from cases import simu_mstmm
+
+    return {
+        "cantilever": Chain([_beam()], start="clamped", end="free"),
+        "free-free beam": Chain([_beam()], start="free", end="free"),
+        "beam + tip body": Chain([_beam(), RigidBodyElement(**TIP)]),
+        "beam + absorber": Chain([_beam(), Absorber(0.5, (2e5, 3e5, 4e5))]),
+        "torsion without polar inertia": Chain([_beam(polar_inertia_per_length=0.0), RigidBodyElement(**TIP)]),
+        "beam + point mass": Chain([_beam(), RigidBodyElement(4.0, np.zeros((3, 3)))]),
+        "star of four arms": _star(4),
+        "SIMU": simu_mstmm.build(),
+    }
+
+
+_FE_CACHE: dict = {}
+
+
+def _fe_freqs(name: str, system, n: int = N_FE) -> np.ndarray:
+    if (name, n) not in _FE_CACHE:
+        _FE_CACHE[name, n] = fe_model(system, n).frequencies()
+    return _FE_CACHE[name, n]
+
+
+@pytest.mark.parametrize("name", ["cantilever", "free-free beam", "beam + tip body", "beam + absorber",
+                                  "torsion without polar inertia", "beam + point mass", "star of four arms"])
+def test_mode_count_matches_the_fe_count_between_gap_edges(name):
+    """mode_count(f_lo, f_hi) against the number of FE frequencies (24 frame elements per
+    beam; FE converges from above, so band edges are taken in gaps of > 3 % between FE
+    frequencies, where the 12- and 24-element meshes agree on the count) for every pair of
+    gap edges up to 3 kHz, and from f_lo = 0 (rigid modes included)."""
+    system = _systems()[name]
+    fe = _fe_freqs(name, system)
+    edges = _gap_edges(fe[fe < 3000.0], 0.01 if name.startswith("star") else 0.03)
+    assert edges.size >= 5
+    coarse = fe_model(system, 12).frequencies()
+    for e in edges:                                   # the count of both meshes agrees at each edge
+        assert np.count_nonzero(coarse < e) == np.count_nonzero(fe < e)
+    for i, lo in enumerate(edges):
+        for hi in edges[i + 1:]:
+            assert mode_count(system, lo, hi) == np.count_nonzero((fe >= lo) & (fe < hi)), (lo, hi)
+    assert mode_count(system, 0.0, edges[-1]) == int(np.count_nonzero(fe < edges[-1]))
+
+
+@pytest.mark.parametrize("rj", [RJ, 0.0])
+def test_mode_count_of_a_cantilever_matches_the_analytic_frequencies(rj):
+    """Clamped-free beam: the count below 300 frequencies up to 3 kHz equals the number of
+    analytic frequencies (1 + cos cosh = 0 in both planes, (2k-1) pi c / 2L of both rods;
+    no torsion modes without polar inertia) below them."""
+    system = Chain([_beam(polar_inertia_per_length=rj)], start="clamped", end="free")
+    ref = _analytic_cantilever(4000.0, rj=rj)
+    f = np.linspace(1.0, 3000.0, 300)
+    f = f[np.min(np.abs(f[:, None] - ref[None, :]), axis=1) > 1e-6 * f]
+    np.testing.assert_array_equal(dynamic_stiffness(system).counts_below(f), np.searchsorted(ref, f))
+
+
+def test_count_is_continuous_across_a_clamped_member_frequency():
+    """Wittrick-Williams: at a clamped-clamped frequency of the member (no mode of the
+    cantilever there) J0 steps up and s{D} steps down by the same amount: J just below and
+    above equals the analytic cantilever count (bending 4.730, 7.853 in both planes, axial and
+    torsional pi c / L; GJ = 1.3e5 so that no clamped frequency is a cantilever one)."""
+    gj = 1.3e5
+    system = Chain([_beam(GJ=gj)], start="clamped", end="free")
+    ref = _analytic_cantilever(4000.0, gj=gj)
+    w_cc = [_w_of_lambda(x, EI, M, L) for EI in (EIY, EIZ) for x in _clamped_bending_roots(8.0)]
+    w_cc += [math.pi * math.sqrt(EA / M) / L, math.pi * math.sqrt(gj / RJ) / L]
+    f_cc = np.array([w for w in w_cc if w / TWO_PI < 4000.0]) / TWO_PI
+    assert f_cc.size == 6 and np.min(np.abs(f_cc[:, None] - ref[None, :])) > 0.4     # 1202.15 vs 1202.63 Hz
+    ds = dynamic_stiffness(system)
+    for rel in (1e-7, 1e-4):
+        np.testing.assert_array_equal(ds.counts_below(f_cc * (1 - rel)), np.searchsorted(ref, f_cc))
+        np.testing.assert_array_equal(ds.counts_below(f_cc * (1 + rel)), np.searchsorted(ref, f_cc))
+        np.testing.assert_array_equal(clamped_beam_count(_beam(GJ=gj), TWO_PI * f_cc * (1 + rel))
+                                      - clamped_beam_count(_beam(GJ=gj), TWO_PI * f_cc * (1 - rel)), 1)
+
+
+def test_free_free_beam_counts_its_six_rigid_modes_above_zero():
+    """A free-free beam has six rigid-body modes at 0 Hz (closed form): J(0) = 0, J = 6 just
+    above 0 (0.01 Hz) and 6 + the FE count of elastic modes below 500 Hz (436.1 Hz, the
+    first bending mode of the softer plane: 22.373 sqrt(EI/m) / (2 pi L^2))."""
+    system = Chain([_beam()], start="free", end="free")
+    assert dynamic_stiffness(system).counts_below(0.0)[0] == 0
+    assert mode_count(system, 0.0, 0.01) == 6
+    assert mode_count(system, 0.01, 430.0) == 0
+    f1 = 4.730040745 ** 2 * math.sqrt(EIZ / M) / (TWO_PI * L ** 2)
+    assert mode_count(system, 0.0, f1 * (1 + 1e-6)) == 7 and mode_count(system, 0.0, f1 * (1 - 1e-6)) == 6
+
+
+def test_torsion_without_polar_inertia_matches_the_quasi_static_closed_form():
+    """polar_inertia_per_length = 0: the beam's torsion is a massless spring GJ / L, the tip
+    body's Jxx gives one torsional mode at sqrt(GJ / (L Jxx)) / 2 pi = 291 Hz and no others."""
+    system = Chain([_beam(polar_inertia_per_length=0.0), RigidBodyElement(**TIP)])
+    ft = math.sqrt(GJ / (L * TIP["inertia"][0, 0])) / TWO_PI
+    fe = _fe_freqs("torsion without polar inertia", system)
+    assert np.min(np.abs(fe / ft - 1)) < 1e-9                   # FE has it, exactly (no beam mass in it)
+    assert mode_count(system, ft * (1 - 1e-6), ft * (1 + 1e-6)) == 1
+    assert mode_count(system, ft * (1 + 1e-6), ft * 1.05) == 0  # the next FE frequency is 417 Hz
+
+
+def test_simu_tree_count_matches_fe_over_5_to_400_hz():
+    """The SIMU tree (cases.simu_mstmm, seed 000 Figs 1-2): 17 natural frequencies in
+    5-400 Hz by FE (24 elements; edges 5 and 400 Hz far from any FE frequency) and in every
+    sub-band between gap edges."""
+    system = _systems()["SIMU"]
+    fe = _fe_freqs("SIMU", system)
+    assert np.min(np.abs(fe - 5.0)) > 1.0 and np.min(np.abs(fe - 400.0)) > 1.0
+    assert mode_count(system, 5.0, 400.0) == _fe_count(system, 5.0, 400.0, N_FE) == 17
+    edges = _gap_edges(fe[fe < 400.0], 0.01)
+    assert edges.size >= 5
+    ds = dynamic_stiffness(system)
+    np.testing.assert_array_equal(ds.counts_below(edges), [np.count_nonzero(fe < e) for e in edges])
+
+
+def _two_bodies_on_hinges():
+    """ground - hinge 1 - point body 1 - hinge 2 - point body 2 (bodies of zero length:
+    the hinges act at the centres of mass, the six directions decouple)."""
+    k1, k2 = np.array([1e5, 2e5, 3e5]), np.array([4e5, 1.5e5, 2.5e5])
+    t1, t2 = np.array([1e3, 2e3, 3e3]), np.array([2.5e3, 1.2e3, 4e3])
+    m1, m2 = 2.0, 0.7
+    J1, J2 = np.array([0.01, 0.02, 0.015]), np.array([0.004, 0.003, 0.006])
+    ch = Chain([Hinge(k1, t1), RigidBodyElement(m1, np.diag(J1)), Hinge(k2, t2), RigidBodyElement(m2, np.diag(J2))])
+    # K, M by hand: per direction the 2-DOF chain [[ka + kb, -kb], [-kb, kb]], diag(m1, m2)
+    Kd, Md = [], []
+    for ka, kb, ma, mb in [*zip(k1, k2, [m1] * 3, [m2] * 3), *zip(t1, t2, J1, J2)]:
+        Kd.append(np.array([[ka + kb, -kb], [-kb, kb]]))
+        Md.append(np.diag([ma, mb]))
+    lam = sla.eigh(sla.block_diag(*Kd), sla.block_diag(*Md), eigvals_only=True)
+    return ch, np.sqrt(lam) / TWO_PI
+
+
+def _body_on_offset_mounts():
+    """A rigid body on four offset spring-dampers (a SpringSet from ground to its centre of
+    mass): K from the springs' potential energy 1/2 sum k_i (u + theta x a)_i^2, built here."""
+    mounts = [SpringDamper((0.02, 0.1, 0.07), (1e5, 6e4, 5e4)), SpringDamper((-0.01, -0.1, 0.08), (8e4, 5e4, 7e4)),
+              SpringDamper((0.03, 0.09, -0.1), (1.2e5, 4e4, 6e4)), SpringDamper((0.0, -0.12, -0.09), (9e4, 7e4, 3e4))]
+    m, J = 1.5, np.array([[0.02, 0.001, 0.0], [0.001, 0.03, 0.002], [0.0, 0.002, 0.025]])
+    ch = Chain([SpringSet(mounts), RigidBodyElement(m, J)])
+    K = np.zeros((6, 6))
+    for mt in mounts:
+        a = np.array(mt.position)
+        # displacement of the mount point per unit u_j / theta_j: e_j, e_j x a
+        G = np.column_stack([*np.eye(3), *(np.cross(e, a) for e in np.eye(3))])
+        K += G.T @ np.diag(mt.stiffness) @ G
+    Mm = sla.block_diag(m * np.eye(3), J)
+    return ch, np.sqrt(sla.eigh(K, Mm, eigvals_only=True)) / TWO_PI
+
+
+@pytest.mark.parametrize("build", [_two_bodies_on_hinges, _body_on_offset_mounts])
+def test_count_of_springs_and_rigid_bodies_matches_eigh_of_k_and_m_by_hand(build):
+    """Springs and rigid bodies only (D = K - w^2 M exactly): J at 400 frequencies against the
+    number of generalized eigenvalues of K and M built here (scipy.linalg.eigh) below them."""
+    ch, ref = build()
+    assert np.all(np.diff(ref) > 1e-6 * ref[1:]) or build is _two_bodies_on_hinges
+    f = np.linspace(0.5, 1.3 * ref[-1], 400)
+    f = f[np.min(np.abs(f[:, None] - ref[None, :]), axis=1) > 1e-6 * f]
+    np.testing.assert_array_equal(dynamic_stiffness(ch).counts_below(f), np.searchsorted(ref, f))
+
+
+@pytest.mark.parametrize("kt, steps", [((1.2e3, 2.6e3, 3.3e3), [1, 1, 1, 1, 1, 1]),
+                                       ((1e3, 2e3, 3.3e3), [1, 3, 1, 1])])
+def test_count_of_a_point_body_on_a_hinge_steps_at_sqrt_k_over_m(kt, steps):
+    """Closed form: a point body m, J on a hinge has its six modes at sqrt(k_i / m) and
+    sqrt(k'_i / J_i); the count steps by each one's multiplicity there (relative 1e-7 either
+    side): six simple ones, or a triple root (y translation, x and y rotation at 316.2 rad/s)."""
+    k, m, J = (1e5, 2e5, 3e5), 2.0, (0.01, 0.02, 0.015)
+    ch = Chain([Hinge(k, kt), RigidBodyElement(m, np.diag(J))])
+    ref = np.unique(np.round(np.sqrt(np.r_[np.array(k) / m, np.array(kt) / np.array(J)]), 9)) / TWO_PI
+    ds = dynamic_stiffness(ch)
+    np.testing.assert_array_equal(ds.counts_below(ref * (1 - 1e-7)), np.cumsum([0] + steps)[:-1])
+    np.testing.assert_array_equal(ds.counts_below(ref * (1 + 1e-7)), np.cumsum(steps))
+
+
+def test_absorber_frequency_as_a_band_edge_is_counted():
+    """An absorber's own frequency sqrt(k_a / m_a) is a pole of det U_bar but not of the
+    count's D (the absorber mass is a DOF): J there is decided and equals the FE count (and
+    the eigenvalues of the 2-DOF body + absorber per direction, by hand)."""
+    m1, ma, ka = 2.0, 0.3, 1.5e4
+    kk = (8e4, 1.6e5, 2.4e5)
+    ch = Chain([Hinge(kk, (1e3,) * 3), RigidBodyElement(m1, np.diag([0.01] * 3)), Absorber(ma, (ka,) * 3)])
+    ref = []
+    for k in kk:
+        ref += list(np.sqrt(sla.eigh(np.array([[k + ka, -ka], [-ka, ka]]), np.diag([m1, ma]), eigvals_only=True)))
+    ref = np.sort(np.r_[ref, [math.sqrt(1e3 / 0.01)] * 3]) / TWO_PI
+    fa = math.sqrt(ka / ma) / TWO_PI
+    assert np.min(np.abs(ref - fa)) > 1.0
+    assert dynamic_stiffness(ch).count_below(fa) == np.searchsorted(ref, fa) == _fe_count(ch, 0.0, fa, 8)
+    assert mode_count(ch, 1.0, fa) + mode_count(ch, fa, 200.0) == mode_count(ch, 1.0, 200.0) == ref.size
+
+
+# --------------------------------------------------------------------------- 4. undecided points, unsupported systems
+def _one_dof():
+    """A point body (m = 2 kg) on a hinge: the x mode at sqrt(k/m) exactly, the others far."""
+    m, k = 2.0, 8e4
+    ch = Chain([Hinge((k, 4 * k, 9 * k), (1e4, 2e4, 3e4)), RigidBodyElement(m, np.diag([0.01, 0.02, 0.015]))])
+    ref = np.sort(np.sqrt([k / m, 4 * k / m, 9 * k / m, 1e4 / 0.01, 2e4 / 0.02, 3e4 / 0.015])) / TWO_PI
+    return ch, math.sqrt(k / m) / TWO_PI, ref
+
+
+def test_counts_below_raises_exactly_on_a_natural_frequency():
+    """On sqrt(k/m) / 2 pi (closed form) D is singular: the count is not decided there and
+    counts_below says so (ParameterError naming the frequency), as does mode_count."""
+    ch, f0, _ = _one_dof()
+    ds = dynamic_stiffness(ch)
+    with pytest.raises(ParameterError, match="singular"):
+        ds.counts_below([f0 * 0.5, f0])
+    with pytest.raises(ParameterError, match="singular"):
+        mode_count(ch, 1.0, f0)
+    with pytest.raises(ParameterError, match="finite and >= 0"):
+        ds.counts_below([-1.0])
+    with pytest.raises(ParameterError, match="finite and >= 0"):
+        ds.counts_below([np.nan])
+    with pytest.raises(ParameterError, match="f_lo"):
+        mode_count(ch, 10.0, 5.0)
+
+
+def test_counts_near_moves_off_a_natural_frequency_and_decides():
+    """counts_near moves the point on sqrt(k/m) by a relative 1e-10 4^k and returns the
+    count there, which is the closed-form count at the moved point; other points untouched."""
+    ch, f0, ref = _one_dof()
+    pts, js = dynamic_stiffness(ch).counts_near(np.array([f0 * 0.5, f0, f0 * 1.5]))
+    assert pts[0] == f0 * 0.5 and pts[2] == f0 * 1.5 and pts[1] != f0
+    assert abs(pts[1] / f0 - 1) < 1e-5
+    np.testing.assert_array_equal(js, np.searchsorted(ref, pts))
+    assert js[1] in (0, 1)
+
+
+def _feedback_chain():
+    """Two bodies, the second on mounts with displacement feedback of the first (eqs 11-12)."""
+    mounts = [SpringDamper((0.0, y, z), (1e5, 5e4, 5e4)) for y in (-0.1, 0.1) for z in (-0.1, 0.1)]
+    fb = Feedback(Point("b0"), kd=(2e4, 1e4, -1e4))
+    return Chain([Hinge((1e5, 2e5, 3e5), (1e3, 2e3, 3e3)), RigidBodyElement(1.0, np.diag([0.01] * 3)),
+                  SpringSet(mounts, feedback=fb), RigidBodyElement(0.5, np.diag([0.005] * 3))],
+                 names=["h0", "b0", "fb", "b1"])
+
+
+def test_unsupported_systems_give_a_reason_and_count_true_raises():
+    """Active feedback makes D non-symmetric (Wittrick-Williams needs a conservative
+    structure): unsupported() names it, DynamicStiffness / mode_count / count=True refuse it,
+    count='auto' falls back to the scan (mode_count None); a bad count value is refused."""
+    ch = _feedback_chain()
+    why = unsupported(ch)
+    assert why is not None and "feedback" in why and "'fb'" in why
+    assert unsupported(_one_dof()[0]) is None
+    assert "not a Chain or Tree" in unsupported(object())
+    with pytest.raises(ParameterError, match="feedback"):
+        DynamicStiffness(ch)
+    with pytest.raises(ParameterError, match="feedback"):
+        mode_count(ch, 1.0, 100.0)
+    with pytest.raises(ParameterError, match="count=True"):
+        solve_frequencies(ch, 1.0, 100.0, count=True)
+    for bad in ("maybe", 1, 0, None, "True"):
+        with pytest.raises(ParameterError, match="count must be"):
+            solve_frequencies(_one_dof()[0], 1.0, 100.0, count=bad)
+    res = solve_frequencies(ch, 1.0, 100.0)
+    assert res.mode_count is None and res.complete is None and res.grid.size == F.DEFAULT_GRID
+    fe = fe_model(ch, 1).frequencies()
+    np.testing.assert_allclose(res.frequencies, fe[(fe >= 1.0) & (fe <= 100.0)], rtol=1e-8)
+
+
+# --------------------------------------------------------------------------- 5. solve_frequencies with the count
+class _Spy:
+    """Records the results of frequencies._count_agrees (the first is the coarse scan's)."""
+
+    def __init__(self, monkeypatch) -> None:
+        self.calls: list[bool] = []
+        orig = F._count_agrees
+
+        def spy(*args):
+            out = orig(*args)
+            self.calls.append(bool(out))
+            return out
+
+        monkeypatch.setattr(F, "_count_agrees", spy)
+
+
+def _solve(system, f_lo, f_hi, **kw):
+    """solve_frequencies, failing on any warning (a complete result warns nothing)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        return solve_frequencies(system, f_lo, f_hi, **kw)
+
+
+def _check_counted(res, ref: np.ndarray, rtol: float) -> None:
+    assert res.complete is True and res.mode_count == ref.size
+    assert res.grid.size == max(F.COUNT_GRID_MIN, F.COUNT_GRID_PER_MODE * res.mode_count + 8)
+    np.testing.assert_allclose(res.frequencies, ref, rtol=rtol, atol=1e-9)
+
+
+def test_solve_with_the_count_cantilever_all_families_analytic():
+    """Clamped-free beam 1-3000 Hz, n_grid=None (4 points per counted mode + 8): complete,
+    and the frequencies are the analytic ones (1 + cos cosh = 0, (2k-1) pi c / 2L) to 1e-9."""
+    res = _solve(Chain([_beam()], start="clamped", end="free"), 1.0, 3000.0)
+    _check_counted(res, _analytic_cantilever(3000.0), 1e-9)
+
+
+@pytest.mark.parametrize("name, band, rtol", [("free-free beam", (0.0, 2000.0), 2e-3),
+                                              ("beam + tip body", (1.0, 2000.0), 2e-3),
+                                              ("beam + absorber", (1.0, 2000.0), 2e-3),
+                                              ("torsion without polar inertia", (1.0, 2000.0), 2e-3),
+                                              ("beam + point mass", (1.0, 2000.0), 2e-3),
+                                              ("star of four arms", (1.0, 800.0), 1e-3),
+                                              ("SIMU", (5.0, 400.0), 1e-5)])
+def test_solve_with_the_count_matches_fe(name, band, rtol):
+    """complete True, the counted number of modes, and the frequencies of the FE model (24
+    elements per beam: within its discretisation error; rigid modes at 0 Hz to 1e-2 Hz)."""
+    system = _systems()[name]
+    fe = _fe_freqs(name, system)
+    ref = fe[(fe >= band[0]) & (fe <= band[1])]
+    res = _solve(system, *band)
+    assert res.mode_count == ref.size and res.complete is True
+    assert res.grid.size == max(F.COUNT_GRID_MIN, F.COUNT_GRID_PER_MODE * res.mode_count + 8)
+    got = res.frequencies
+    rigid = ref < 0.1
+    np.testing.assert_allclose(got[rigid], 0.0, atol=1e-2)
+    np.testing.assert_allclose(got[~rigid], ref[~rigid], rtol=rtol)
+
+
+@pytest.mark.parametrize("build", [_two_bodies_on_hinges, _body_on_offset_mounts])
+def test_solve_with_the_count_springs_and_bodies_match_eigh_by_hand(build):
+    """Springs and rigid bodies: every frequency of eigh(K, M) built here, to 1e-10, on the
+    coarse grid of 4 points per counted mode + 8."""
+    ch, ref = build()
+    res = _solve(ch, 1.0, 1.05 * ref[-1])
+    _check_counted(res, ref, 1e-10)
+
+
+def test_solve_mode_exactly_at_an_absorber_frequency_is_recovered(monkeypatch):
+    """A y mode exactly at the x absorber's own frequency (a pole of det cancelling the
+    zero: no sign change, no dip): the coarse scan misses it (first _count_agrees False),
+    the count's refinement recovers it. Reference: the 2-DOF eigenvalues per direction,
+    by hand (numpy eigvals of M^-1 K)."""
+    m1, ma, kax = 2.0, 0.3, 1.5e4
+    kay, kaz = 2 * kax, 3 * kax
+    wax2 = kax / ma
+    ky = kay ** 2 / (kay - ma * wax2) - kay + m1 * wax2      # puts a y mode at sqrt(kax / ma)
+    kx, kz, kt = 1.2e5, 3e5, (1e3, 2e3, 3e3)
+    ch = Chain([Hinge((kx, ky, kz), kt), RigidBodyElement(m1, np.diag([0.01] * 3)), Absorber(ma, (kax, kay, kaz))])
+    ref = []
+    for k, ka in ((kx, kax), (ky, kay), (kz, kaz)):
+        ev = sla.eigh(np.array([[k + ka, -ka], [-ka, ka]]), np.diag([m1, ma]), eigvals_only=True)
+        ref += list(np.sqrt(ev))
+    ref = np.sort(np.r_[ref, np.sqrt(np.array(kt) / 0.01)]) / TWO_PI
+    assert np.min(np.abs(ref - math.sqrt(wax2) / TWO_PI)) < 1e-9 * ref[-1]
+    spy = _Spy(monkeypatch)
+    res = _solve(ch, 1.0, 150.0)
+    assert spy.calls[0] is False
+    _check_counted(res, ref, 1e-8)
+
+
+def test_solve_double_root_beside_a_simple_root_is_recovered(monkeypatch):
+    """Three bodies on hinges: a double root at 28.40 Hz 1.75 Hz above a simple one, and
+    more, against eigh of the FE model (no beams: exact); the coarse scan misses some."""
+    ch = Chain([Hinge((1e5, 2e5, 3e5), (1e3, 2e3, 3e3)), RigidBodyElement(2.0, np.diag([0.01, 0.02, 0.015])),
+                Hinge((1e6, 2e6, 3e6), (1e4, 2e4, 3e4)), RigidBodyElement(1.0, np.diag([0.01, 0.02, 0.015])),
+                Hinge((1e7, 2e7, 3e7), (1e5, 2e5, 3e5)), RigidBodyElement(0.5, np.diag([0.01, 0.02, 0.015]))])
+    ref = fe_model(ch, 1).frequencies()
+    spy = _Spy(monkeypatch)
+    res = _solve(ch, 1.0, 3000.0)
+    assert spy.calls[0] is False
+    _check_counted(res, ref, 1e-9)
+    assert any(r.multiplicity == 2 and abs(r.frequency - 28.4037) < 1e-3 for r in res.roots)
+
+
+def test_solve_symmetric_beam_double_roots_and_a_pair_1e_6_apart():
+    """A beam with EIy = EIz has double bending roots (listed twice); with EIy = EIz (1 + 2e-6)
+    each pair splits by 1e-6 (relative): both found, complete, against the analytic cantilever."""
+    for EIy in (EIZ, EIZ * (1 + 2e-6)):
+        res = _solve(Chain([_beam(EIy=EIy)]), 1.0, 2000.0)
+        ref = _analytic_cantilever(2000.0, EIy, EIZ)
+        _check_counted(res, ref, 1e-10)
+        if EIy == EIZ:
+            assert sum(r.multiplicity == 2 for r in res.roots) == 3
+        else:
+            assert all(r.multiplicity == 1 for r in res.roots)
+            assert np.min(np.diff(res.frequencies) / res.frequencies[1:]) < 1.5e-6
+
+
+def test_solve_two_roots_1e_6_apart_on_a_hinge():
+    """Point body on a hinge with k_y = k_x (1 + 2e-6): the two translation modes 1e-6 apart
+    (closed form sqrt(k / m)), on a coarse grid (n_grid=None: 32 points in 1-1000 Hz)."""
+    k, m = 8e4, 2.0
+    kk = (k, k * (1 + 2e-6), 9 * k)
+    ch = Chain([Hinge(kk, (1e4, 2e4, 3e4)), RigidBodyElement(m, np.diag([0.01, 0.02, 0.015]))])
+    ref = np.sort(np.sqrt(np.r_[np.array(kk) / m, 1e4 / 0.01, 2e4 / 0.02, 3e4 / 0.015])) / TWO_PI
+    res = _solve(ch, 1.0, 1000.0)
+    _check_counted(res, ref, 1e-10)
+
+
+@pytest.mark.parametrize("split", [1e-14, 1e-13, 1e-12, 1e-11, 1e-10, 1e-9])
+def test_never_complete_with_a_mode_missing_near_coincident_pair(split):
+    """k_y = k_x (1 + split): a pair of translation modes split/2 apart (closed form). The
+    count must never claim complete for a result that misses a mode: complete is True
+    exactly when all six closed-form frequencies are there, else a RuntimeWarning."""
+    k, m = 8e4, 2.0
+    kk = (k, k * (1 + split), 9 * k)
+    ch = Chain([Hinge(kk, (1e4, 2e4, 3e4)), RigidBodyElement(m, np.diag([0.01, 0.02, 0.015]))])
+    ref = np.sort(np.sqrt(np.r_[np.array(kk) / m, 1e4 / 0.01, 2e4 / 0.02, 3e4 / 0.015])) / TWO_PI
+    with warnings.catch_warnings(record=True) as rec:
+        warnings.simplefilter("always")
+        res = solve_frequencies(ch, 1.0, 1000.0)
+    assert res.mode_count == 6
+    found_all = res.frequencies.size == 6 and np.allclose(res.frequencies, ref, rtol=1e-9)
+    assert res.complete is found_all
+    assert any(issubclass(w.category, RuntimeWarning) and "Wittrick-Williams" in str(w.message)
+               for w in rec) is (not found_all)
+
+
+@pytest.mark.skipif(not _kernel.kernel_available(), reason="no C compiler for the MSTMM kernel")
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+@pytest.mark.xfail(strict=True, reason=(
+    "DEFECT (compiled route, the default where a compiler exists): a pair of modes 5e-14..5e-11 apart (k_y = k_x (1 + 1e-13..1e-10)) "
+    "is missed by the scan, and the count's nested refinement (_refine_by_count, COUNT_MAX_DEPTH 6 levels "
+    "of 15x) does not recover it: complete False + RuntimeWarning, 4 or 5 of 6 modes (the batched route "
+    "finds all 6; count=False on the compiled route misses them silently)"))
+@pytest.mark.parametrize("split", [1e-12, 1e-10])
+def test_near_coincident_pair_is_recovered_by_the_count(split):
+    """Closed form sqrt(k / m): six modes, the pair split/2 apart (see the test above)."""
+    k, m = 8e4, 2.0
+    kk = (k, k * (1 + split), 9 * k)
+    ch = Chain([Hinge(kk, (1e4, 2e4, 3e4)), RigidBodyElement(m, np.diag([0.01, 0.02, 0.015]))])
+    ref = np.sort(np.sqrt(np.r_[np.array(kk) / m, 1e4 / 0.01, 2e4 / 0.02, 3e4 / 0.015])) / TWO_PI
+    res = solve_frequencies(ch, 1.0, 1000.0, method="compiled")
+    assert res.complete is True
+    np.testing.assert_allclose(res.frequencies, ref, rtol=1e-9)
+
+
+def test_explicit_n_grid_keeps_its_size_and_the_count_still_checks():
+    """n_grid given: the grid has that size; the count still checks (complete, analytic)."""
+    res = _solve(Chain([_beam()]), 1.0, 2000.0, n_grid=25)
+    assert res.grid.size == 25 and res.complete is True
+    np.testing.assert_allclose(res.frequencies, _analytic_cantilever(2000.0), rtol=1e-9)
+
+
+def test_count_true_and_batched_route_agree_with_the_analytic_frequencies():
+    """count=True on a supported system, on the numpy (batched) route too."""
+    res = _solve(Chain([_beam()]), 1.0, 2000.0, count=True, method="batched")
+    assert res.method == "batched"
+    _check_counted(res, _analytic_cantilever(2000.0), 1e-9)
+
+
+def test_count_false_gives_no_count():
+    """count=False: the scan alone (mode_count None, complete None, DEFAULT_GRID points),
+    still the analytic frequencies."""
+    res = _solve(Chain([_beam()]), 1.0, 2000.0, count=False)
+    assert res.mode_count is None and res.complete is None and res.grid.size == F.DEFAULT_GRID
+    np.testing.assert_allclose(res.frequencies, _analytic_cantilever(2000.0), rtol=1e-9)
+
+
+def test_a_counter_claiming_one_more_mode_gives_complete_false_and_a_warning(monkeypatch):
+    """Forced mismatch: the counter claims one more mode above 250 Hz (between the analytic
+    96.9 and 429.5 Hz) that the structure does not have. The roots cannot match it:
+    complete False, a RuntimeWarning, mode_count one above the analytic number, and no
+    invented root (the analytic frequencies are returned)."""
+    orig = DynamicStiffness._counts
+
+    def lying(self, f):
+        out, why = orig(self, f)
+        return np.where((out >= 0) & (f > 250.0), out + 1, out), why
+
+    monkeypatch.setattr(DynamicStiffness, "_counts", lying)
+    ref = _analytic_cantilever(2000.0)
+    with pytest.warns(RuntimeWarning, match="do not match the Wittrick-Williams count"):
+        res = solve_frequencies(Chain([_beam()]), 1.0, 2000.0)
+    assert res.complete is False and res.mode_count == ref.size + 1
+    np.testing.assert_allclose(res.frequencies, ref, rtol=1e-9)
+
+
+def _massless_torsion_free_free():
+    """A free-free beam without polar inertia: its torsion is a massless, unrestrained
+    spring (a rotation of zero inertia at every frequency): degenerate. fe_model refuses it."""
+    return Chain([_beam(polar_inertia_per_length=0.0)], start="free", end="free")
+
+
+def test_degenerate_massless_torsion_is_refused_by_fe_and_undecided_by_the_count():
+    """The independent routes: fe_model raises ('massless part ... not held'), the count
+    is undecided (D singular) at every frequency."""
+    ch = _massless_torsion_free_free()
+    with pytest.raises(ParameterError, match="massless"):
+        fe_model(ch, 4)
+    _, js = dynamic_stiffness(ch).counts_near(np.array([1.0, 10.0, 100.0]))
+    np.testing.assert_array_equal(js, -1)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+@pytest.mark.xfail(strict=True, reason=(
+    "DEFECT solve_frequencies: with count=True, band edges where the count is undecided (counts_near "
+    "-1) silently drop the counter (mode_count None, complete None) instead of raising ParameterError"))
+def test_count_true_raises_where_the_count_is_undecided():
+    with pytest.raises(ParameterError):
+        solve_frequencies(_massless_torsion_free_free(), 1.0, 2.0, n_grid=20, count=True)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "DEFECT solve_frequencies (count='auto'): a degenerate system (massless unrestrained torsion, "
+    "D singular at every frequency, refused by fe_model) returns thousands of 'exact zero' roots (~6000 in "
+    "1-100 Hz, 116 in 1-2 Hz on 20 grid points) "
+    "with complete None and no warning, neither raising nor flagging"))
+def test_degenerate_system_is_refused_or_flagged():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            res = solve_frequencies(_massless_torsion_free_free(), 1.0, 2.0, n_grid=20)
+        except ParameterError:
+            return
+    assert res.complete is False
+
+
+@pytest.mark.xfail(strict=True, raises=ZeroDivisionError, reason=(
+    "DEFECT count._bending: lambda > ~372.5 (1/cosh underflows to 0): mode_count raises ZeroDivisionError "
+    "instead of counting (a 20 m beam at ~7 kHz)"))
+def test_mode_count_of_a_long_beam_at_high_lambda():
+    """A 20 m cantilever up to lambda = 400 in its softer plane: the count equals the
+    analytic count of clamped-free bending roots (1 + cos cosh = 0: x_k ~ (k - 1/2) pi) of both
+    planes plus the rods' (2k-1) pi c / 2L below the band edge."""
+    Lb = 20.0
+    beam = _beam(length=Lb)
+    f_hi = _w_of_lambda(400.0, EIZ, M, Lb) / TWO_PI
+    n = 0
+    for EI in (EIY, EIZ):
+        lam = (M * (TWO_PI * f_hi) ** 2 / EI) ** 0.25 * Lb
+        n += sum(1 for k in range(1, 200) if (k - 0.5) * math.pi < lam)    # cos cosh = -1: cos x = 0 here
+    for stiff, inert in ((EA, M), (GJ, RJ)):
+        z = TWO_PI * f_hi * Lb * math.sqrt(inert / stiff)
+        n += sum(1 for k in range(1, 10 ** 4) if (k - 0.5) * math.pi < z)
+    assert mode_count(Chain([beam]), 0.0, f_hi) == n
+
+
+# --------------------------------------------------------------------------- bad input
+def _bad_input_cases():
+    beam, ch = _beam(), Chain([_beam()])
+    ok = [("mode_count nan f_hi", lambda: mode_count(ch, 1.0, np.nan), ParameterError, "f_hi"),
+          ("mode_count empty band", lambda: mode_count(ch, 2.0, 2.0), ParameterError, "f_lo < f_hi"),
+          ("counts_below inf", lambda: dynamic_stiffness(ch).counts_below([np.inf]), ParameterError, "finite")]
+    defect = [
+        ("beam_dynamic_stiffness negative omega", lambda: beam_dynamic_stiffness(beam, -5.0), ParameterError, "omega"),
+        ("clamped_beam_count negative omega", lambda: clamped_beam_count(beam, -5.0), ParameterError, "omega"),
+        ("beam_dynamic_stiffness nan omega", lambda: beam_dynamic_stiffness(beam, np.nan), ParameterError, "omega"),
+        ("beam_dynamic_stiffness not a Beam", lambda: beam_dynamic_stiffness("beam", 5.0), TypeError, "Beam"),
+        ("mode_count not a Tree", lambda: mode_count(object(), 1.0, 2.0), TypeError, "Chain or Tree"),
+        ("DynamicStiffness of a Beam", lambda: DynamicStiffness(beam), TypeError, "Chain or Tree"),
+        ("mode_count string f_lo", lambda: mode_count(ch, "a", 1.0), TypeError, "f_lo"),
+    ]
+    why = ("DEFECT input checks (common.md: ValueError / TypeError naming the argument): negative omega is "
+           "accepted as |omega|, NaN gives 'cannot convert float NaN to integer', a non-Beam / non-Tree an "
+           "AttributeError (mode_count fingerprints before checking), DynamicStiffness(Beam) a ValueError, "
+           "mode_count('a', ...) a TypeError not naming f_lo")
+    return ([pytest.param(*c[1:], id=c[0]) for c in ok]
+            + [pytest.param(*c[1:], id=c[0], marks=pytest.mark.xfail(strict=True, reason=why)) for c in defect])
+
+
+@pytest.mark.parametrize("call, exc, match", _bad_input_cases())
+def test_bad_input_is_refused_naming_the_argument(call, exc, match):
+    """Bad input raises ParameterError (a ValueError) or TypeError naming the argument."""
+    with pytest.raises(exc, match=match):
+        call()
+
+
+# --------------------------------------------------------------------------- 6. band edges on or beside roots
+def _three_bodies_with_an_absorber() -> Chain:
+    """Three bodies on hinges with an absorber on the second (no beams: FE is exact): modes
+    at 56.0648, 56.2825 and 56.3582 Hz, 0.1-0.4 % apart."""
+    return Chain([
+        Hinge((324378.59747482993, 324378.59747482993, 14288.805988362734),
+              (233.63852654328426, 405.355488777911, 785.2924977106361)),
+        RigidBodyElement(2.6791472163290964, np.diag([0.007172715076216628, 0.009543707768147182,
+                                                      0.008631622452270784])),
+        Hinge((10152.043823739124, 10152.043823739124, 30970.748567060924),
+              (3971.761818974552, 2358.616324143277, 265.9686210805405)),
+        RigidBodyElement(0.5855740395043255, np.diag([0.009723977970514365, 0.007140154266463009,
+                                                      0.008719291069078183]), 0.05),
+        Absorber(0.12095328944485896, (5434.755646552575, 34047.26676965308, 3719.0777109635173)),
+        Hinge((493450.0848297561, 14750.16993600685, 35360.07347621151),
+              (1645.1164268606187, 422.27348560698056, 1810.5384776921067)),
+        RigidBodyElement(0.9009699794610663, np.diag([0.009385799080513289, 0.007220844298527782,
+                                                      0.008944295123304606]), 0.05)])
+
+
+@pytest.mark.parametrize("method", ["batched"] + (["compiled"] if _kernel.kernel_available() else []))
+@pytest.mark.parametrize("shift", [1e-7, -1e-7])
+def test_band_edge_just_beside_a_root_among_close_roots(method, shift):
+    """f_hi a relative 1e-7 beside the 56.2825 Hz mode (FE, exact here), which lies 0.2 Hz
+    above another: complete, and the FE frequencies in the band."""
+    fe = fe_model(_three_bodies_with_an_absorber(), 1).frequencies()
+    lo, hi = fe[3], fe[12] * (1 + shift)
+    res = _solve(_three_bodies_with_an_absorber(), lo, hi, method=method)
+    ref = fe[(fe >= lo * (1 - 1e-9)) & (fe <= hi)]
+    assert res.complete is True and res.mode_count == ref.size
+    np.testing.assert_allclose(res.frequencies, ref, rtol=1e-9)
+
+
+@pytest.mark.parametrize("method", ["batched", pytest.param("compiled", marks=[
+    pytest.mark.skipif(not _kernel.kernel_available(), reason="no C compiler for the MSTMM kernel"),
+    pytest.mark.filterwarnings("ignore::RuntimeWarning"),
+    pytest.mark.xfail(strict=True, reason=(
+        "DEFECT (compiled route): f_hi exactly on the 56.2825 Hz mode (the FE eigenvalue), 0.2 Hz above "
+        "another mode: the edge mode is missed (9 of 10) and the count's refinement does not recover it "
+        "(complete False + RuntimeWarning: honest, but a missed mode; the batched route finds all 10)"))])])
+def test_root_exactly_on_the_upper_band_edge_among_close_roots(method):
+    """FE (exact: no beams) gives the 10 modes in [fe[3], fe[12]] with the band's upper edge
+    exactly on fe[12]."""
+    fe = fe_model(_three_bodies_with_an_absorber(), 1).frequencies()
+    lo, hi = fe[3], fe[12]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = solve_frequencies(_three_bodies_with_an_absorber(), lo, hi, method=method)
+    assert res.complete is True and res.mode_count == 10
+    np.testing.assert_allclose(res.frequencies, fe[3:13], rtol=1e-9)
+
+
+def _soft_x_on_stiff_hinge():
+    """A point body on a hinge soft in x (1e3 N/m) and 1e5 x stiffer in y, z: the x mode's
+    pivot of D is below the count's rounding tolerance within ~5e-9 (relative) of sqrt(k_x/m)."""
+    m, kk, kt, J = 2.0, (1e3, 1e8, 2e8), (1e6, 2e6, 3e6), (0.01, 0.02, 0.015)
+    ch = Chain([Hinge(kk, kt), RigidBodyElement(m, np.diag(J))])
+    ref = np.sort(np.sqrt(np.r_[np.array(kk) / m, np.array(kt) / np.array(J)])) / TWO_PI
+    return ch, ref, math.sqrt(kk[0] / m) / TWO_PI
+
+
+def test_lower_band_edge_on_a_root_the_scan_alone_keeps_it():
+    """The band is closed: f_lo exactly on sqrt(k_x / m) (closed form) keeps that mode
+    (count=False, the scan alone)."""
+    ch, ref, fx = _soft_x_on_stiff_hinge()
+    res = _solve(ch, fx, 3 * ref[-1], count=False)
+    np.testing.assert_allclose(res.frequencies, ref, rtol=1e-10)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "DEFECT false complete=True: f_lo exactly on a mode whose D pivot is within the rounding tolerance at "
+    "f_lo (1 - COUNT_EDGE): counts_near moves that lower count edge UP first (f (1 + rel 4^k)), across the "
+    "mode into the band, so the count excludes it, the roots are filtered at the moved edge, the mode at "
+    "f_lo is dropped and complete is True (5 of 6 closed-form modes; count=False keeps all 6)"))
+@pytest.mark.parametrize("method", ["batched"] + (["compiled"] if _kernel.kernel_available() else []))
+def test_lower_band_edge_on_a_root_is_kept_with_the_count(method):
+    """Closed form: all six modes sqrt(k_i / m), sqrt(k'_i / J_i) in [sqrt(k_x/m)/2pi, 3 f_max]."""
+    ch, ref, fx = _soft_x_on_stiff_hinge()
+    res = solve_frequencies(ch, fx, 3 * ref[-1], method=method)
+    assert res.mode_count == 6
+    np.testing.assert_allclose(res.frequencies, ref, rtol=1e-10)
