@@ -681,12 +681,12 @@ def test_never_complete_with_a_mode_missing_near_coincident_pair(split):
 
 @pytest.mark.skipif(not _kernel.kernel_available(), reason="no C compiler for the MSTMM kernel")
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")
-@pytest.mark.xfail(strict=True, reason=(
-    "DEFECT (compiled route, the default where a compiler exists): a pair of modes 5e-14..5e-11 apart (k_y = k_x (1 + 1e-13..1e-10)) "
-    "is missed by the scan, and the count's nested refinement (_refine_by_count, COUNT_MAX_DEPTH 6 levels "
-    "of 15x) does not recover it: complete False + RuntimeWarning, 4 or 5 of 6 modes (the batched route "
-    "finds all 6; count=False on the compiled route misses them silently)"))
-@pytest.mark.parametrize("split", [1e-12, 1e-10])
+@pytest.mark.parametrize("split", [
+    pytest.param(1e-12, marks=pytest.mark.xfail(strict=True, reason=(
+        "open: a pair 5e-13 apart (relative; xtol is 1e-13) is seen by neither the lean scan nor the cells' "
+        "rescans, and a root the count alone isolates is not invented: complete False + RuntimeWarning "
+        "(honest), 4 of 6 modes"))),
+    1e-10])
 def test_near_coincident_pair_is_recovered_by_the_count(split):
     """Closed form sqrt(k / m): six modes, the pair split/2 apart (see the test above)."""
     k, m = 8e4, 2.0
@@ -756,19 +756,11 @@ def test_degenerate_massless_torsion_is_refused_by_fe_and_undecided_by_the_count
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")
-@pytest.mark.xfail(strict=True, reason=(
-    "DEFECT solve_frequencies: with count=True, band edges where the count is undecided (counts_near "
-    "-1) silently drop the counter (mode_count None, complete None) instead of raising ParameterError"))
 def test_count_true_raises_where_the_count_is_undecided():
     with pytest.raises(ParameterError):
         solve_frequencies(_massless_torsion_free_free(), 1.0, 2.0, n_grid=20, count=True)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "DEFECT solve_frequencies (count='auto'): a degenerate system (massless unrestrained torsion, "
-    "D singular at every frequency, refused by fe_model) returns thousands of 'exact zero' roots (~6000 in "
-    "1-100 Hz, 116 in 1-2 Hz on 20 grid points) "
-    "with complete None and no warning, neither raising nor flagging"))
 def test_degenerate_system_is_refused_or_flagged():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -805,7 +797,7 @@ def _bad_input_cases():
     ok = [("mode_count nan f_hi", lambda: mode_count(ch, 1.0, np.nan), ParameterError, "f_hi"),
           ("mode_count empty band", lambda: mode_count(ch, 2.0, 2.0), ParameterError, "f_lo < f_hi"),
           ("counts_below inf", lambda: dynamic_stiffness(ch).counts_below([np.inf]), ParameterError, "finite")]
-    defect = [
+    fixed = [       # were defects (found by these tests): each refused naming the argument
         ("beam_dynamic_stiffness negative omega", lambda: beam_dynamic_stiffness(beam, -5.0), ParameterError, "omega"),
         ("clamped_beam_count negative omega", lambda: clamped_beam_count(beam, -5.0), ParameterError, "omega"),
         ("beam_dynamic_stiffness nan omega", lambda: beam_dynamic_stiffness(beam, np.nan), ParameterError, "omega"),
@@ -814,12 +806,7 @@ def _bad_input_cases():
         ("DynamicStiffness of a Beam", lambda: DynamicStiffness(beam), TypeError, "Chain or Tree"),
         ("mode_count string f_lo", lambda: mode_count(ch, "a", 1.0), TypeError, "f_lo"),
     ]
-    why = ("DEFECT input checks (common.md: ValueError / TypeError naming the argument): negative omega is "
-           "accepted as |omega|, NaN gives 'cannot convert float NaN to integer', a non-Beam / non-Tree an "
-           "AttributeError (mode_count fingerprints before checking), DynamicStiffness(Beam) a ValueError, "
-           "mode_count('a', ...) a TypeError not naming f_lo")
-    return ([pytest.param(*c[1:], id=c[0]) for c in ok]
-            + [pytest.param(*c[1:], id=c[0], marks=pytest.mark.xfail(strict=True, reason=why)) for c in defect])
+    return [pytest.param(*c[1:], id=c[0]) for c in ok + fixed]
 
 
 @pytest.mark.parametrize("call, exc, match", _bad_input_cases())
@@ -863,12 +850,7 @@ def test_band_edge_just_beside_a_root_among_close_roots(method, shift):
 
 
 @pytest.mark.parametrize("method", ["batched", pytest.param("compiled", marks=[
-    pytest.mark.skipif(not _kernel.kernel_available(), reason="no C compiler for the MSTMM kernel"),
-    pytest.mark.filterwarnings("ignore::RuntimeWarning"),
-    pytest.mark.xfail(strict=True, reason=(
-        "DEFECT (compiled route): f_hi exactly on the 56.2825 Hz mode (the FE eigenvalue), 0.2 Hz above "
-        "another mode: the edge mode is missed (9 of 10) and the count's refinement does not recover it "
-        "(complete False + RuntimeWarning: honest, but a missed mode; the batched route finds all 10)"))])])
+    pytest.mark.skipif(not _kernel.kernel_available(), reason="no C compiler for the MSTMM kernel")])])
 def test_root_exactly_on_the_upper_band_edge_among_close_roots(method):
     """FE (exact: no beams) gives the 10 modes in [fe[3], fe[12]] with the band's upper edge
     exactly on fe[12]."""
@@ -898,11 +880,6 @@ def test_lower_band_edge_on_a_root_the_scan_alone_keeps_it():
     np.testing.assert_allclose(res.frequencies, ref, rtol=1e-10)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "DEFECT false complete=True: f_lo exactly on a mode whose D pivot is within the rounding tolerance at "
-    "f_lo (1 - COUNT_EDGE): counts_near moves that lower count edge UP first (f (1 + rel 4^k)), across the "
-    "mode into the band, so the count excludes it, the roots are filtered at the moved edge, the mode at "
-    "f_lo is dropped and complete is True (5 of 6 closed-form modes; count=False keeps all 6)"))
 @pytest.mark.parametrize("method", ["batched"] + (["compiled"] if _kernel.kernel_available() else []))
 def test_lower_band_edge_on_a_root_is_kept_with_the_count(method):
     """Closed form: all six modes sqrt(k_i / m), sqrt(k'_i / J_i) in [sqrt(k_x/m)/2pi, 3 f_max]."""

@@ -37,7 +37,7 @@ import math
 import numpy as np
 from scipy.linalg import lapack
 
-from ..params import ParameterError
+from ..params import ArgumentTypeError, ParameterError
 from .assembly import Tree
 from .elements import Beam
 from .kernel import unsupported as _kernel_unsupported
@@ -136,10 +136,23 @@ def _beam_patterns() -> np.ndarray:
 _PATTERNS = _beam_patterns()
 
 
+def _omega(omega) -> np.ndarray:
+    """``omega`` [rad/s] as a 1-D float array, checked: finite and >= 0."""
+    try:
+        w = np.atleast_1d(np.asarray(omega, float))
+    except (TypeError, ValueError):
+        raise ArgumentTypeError(f"omega must be a number or an array of numbers [rad/s], got {omega!r}") from None
+    if not np.all(np.isfinite(w) & (w >= 0)):
+        raise ParameterError(f"omega must be finite and >= 0 [rad/s], got {omega!r}")
+    return w.ravel()
+
+
 def _beam_values(beam: Beam, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(N, 16) distinct entries of the beam's exact dynamic stiffness at ``w`` [rad/s] (the
     coefficients of _PATTERNS) and the (N,) clamped counts J0 (scalar arithmetic: a few
     points per call, where numpy's per-call cost would dominate)."""
+    if not isinstance(beam, Beam):
+        raise ArgumentTypeError(f"beam must be a Beam, got {type(beam).__name__}")
     L, m = beam.length, beam.mass_per_length
     vals = np.empty((w.size, _N_VALUES))
     j0 = np.empty(w.size, int)
@@ -158,7 +171,7 @@ def beam_dynamic_stiffness(beam: Beam, omega) -> np.ndarray:
     (N, 12, 12)) on the DOFs of :func:`~workbench.mstmm.fem.beam_element` (u, v, w, theta_x,
     theta_y, theta_z at the input end, then the output end; theta_z = v', theta_y = -w'),
     [N/m, N, N m/rad]."""
-    v = _beam_values(beam, np.atleast_1d(np.asarray(omega, float)))[0]
+    v = _beam_values(beam, _omega(omega))[0]
     D = np.tensordot(v, _PATTERNS, axes=1)
     return D[0] if np.ndim(omega) == 0 else D
 
@@ -166,7 +179,7 @@ def beam_dynamic_stiffness(beam: Beam, omega) -> np.ndarray:
 def clamped_beam_count(beam: Beam, omega):
     """J0 of ``beam``: its natural frequencies below ``omega`` [rad/s] with both ends clamped
     (axial, torsional and the two bending families); an int, or an int array for an array."""
-    j = _beam_values(beam, np.atleast_1d(np.asarray(omega, float)))[1]
+    j = _beam_values(beam, _omega(omega))[1]
     return int(j[0]) if np.ndim(omega) == 0 else j
 
 
@@ -180,6 +193,8 @@ class DynamicStiffness:
     """
 
     def __init__(self, system: Tree) -> None:
+        if not isinstance(system, Tree):
+            raise ArgumentTypeError(f"mode count: system must be a Chain or Tree, got {type(system).__name__}")
         why = unsupported(system)
         if why is not None:
             raise ParameterError(f"mode count: {why}")
@@ -332,6 +347,11 @@ def mode_count(system: Tree, f_lo: float, f_hi: float) -> int:
     proven by the Wittrick-Williams count J(f_hi) - J(f_lo); with f_lo = 0 the rigid-body
     modes are included. ParameterError if the count does not apply (:func:`unsupported`)
     or an edge lies on a natural frequency to working precision."""
+    if not isinstance(system, Tree):
+        raise ArgumentTypeError(f"mode count: system must be a Chain or Tree, got {type(system).__name__}")
+    for nm, v in (("f_lo", f_lo), ("f_hi", f_hi)):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
+            raise ArgumentTypeError(f"mode count: {nm} must be a number [Hz], got {type(v).__name__} {v!r}")
     if not (math.isfinite(f_lo) and math.isfinite(f_hi) and 0 <= f_lo < f_hi):
         raise ParameterError(f"mode count: need 0 <= f_lo < f_hi (finite), got f_lo={f_lo!r}, f_hi={f_hi!r}")
     ds = dynamic_stiffness(system)

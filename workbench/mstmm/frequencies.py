@@ -733,16 +733,18 @@ def _bisect_by_count(counter, lo: float, hi: float, jlo: int, jhi: int, have: li
                      depth: int = 0) -> tuple[list[Root], bool]:
     """The roots in [lo, hi) [Hz] by halving it with the Wittrick-Williams count J (jlo, jhi
     at its ends) until each part's roots (``have``: those found by the scans) match its
-    count, or the part is narrower than the roots' tolerance: it then holds one root with
-    the count's multiplicity (two modes closer than the scans resolve, or a multiple root
-    whose multiplicity the scans could not tell), at the root found there or the part's
-    midpoint. Returns (roots, matched)."""
+    count, or the part is narrower than the roots' tolerance: where the scans found a root
+    there, it holds one root with the count's multiplicity (two modes closer than the scans
+    resolve, or a multiple root whose multiplicity the scans could not tell); where they
+    found none, nothing is invented (not matched). Returns (roots, matched)."""
     want = jhi - jlo
     if want <= 0:
         return [], want == 0
     if _matches(have, want):
         return have, True
     if _tiny(lo, hi, xtol):
+        if not have:            # the count alone does not make a root: det must have shown one here
+            return [], False
         x = have[0].frequency if len(have) == 1 else 0.5 * (lo + hi)
         return [Root(x, want, f"Wittrick-Williams count (isolated to {hi - lo:.2g} Hz)")], True
     if depth >= 200:
