@@ -702,7 +702,7 @@ def _refine_by_count(counter, cell, roots: list[Root], pts: np.ndarray, xtol: fl
     sub-cells checked the same way, COUNT_MAX_DEPTH levels deep; a cell that still differs
     then is halved by the count alone (:func:`_bisect_by_count`). A cell the count proves
     empty keeps none of the roots found there. Returns (roots, all cells match)."""
-    pts, js = counter.counts_near(np.asarray(pts, float))
+    pts, js = counter.counts_near(_away_from_roots(np.asarray(pts, float), roots, xtol))
     if np.any(js < 0):
         return roots, False
     out: list[Root] = []
@@ -721,6 +721,27 @@ def _refine_by_count(counter, cell, roots: list[Root], pts: np.ndarray, xtol: fl
         out += r2
         ok &= ok2
     return _merge(out, xtol, counter), ok
+
+
+def _away_from_roots(pts: np.ndarray, roots: list[Root], xtol: float) -> np.ndarray:
+    """The cell boundaries ``pts`` [Hz] (sorted), the inner ones moved off the roots found: a
+    boundary within the roots' tolerance of a root (a root on a grid point) leaves it on
+    either side of the boundary in floating point, while J there counts it on one side (a
+    triple root on a grid point was dropped by the count check). Such a boundary is moved to
+    2 tolerances beside the root, on its own side, where that keeps the order."""
+    out = pts.copy()
+    if out.size < 3 or not roots:
+        return out
+    r = np.array([x.frequency for x in roots])
+    for i in range(1, out.size - 1):
+        tol = 1e3 * xtol * max(out[i], 1.0)
+        near = r[np.abs(r - out[i]) <= tol]
+        if near.size:
+            x = float(near[0])
+            q = x + (2 * tol if out[i] >= x else -2 * tol)
+            if out[i - 1] < q < out[i + 1]:
+                out[i] = q
+    return out
 
 
 def _tiny(lo: float, hi: float, xtol: float) -> bool:
