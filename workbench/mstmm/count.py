@@ -281,7 +281,8 @@ class DynamicStiffness:
                     r = np.abs(D).max(axis=2)
                     sc = 1.0 / np.sqrt(np.where(r > 0, r, 1.0))
                     D = D * sc[:, :, None] * sc[:, None, :]
-                    scale = np.abs(D).max(axis=(1, 2))            # NaN / inf: not finite
+                    # |D_ij| <= min(r_i, r_j) <= sqrt(r_i r_j): the entries are now <= 1 (NaN: not finite)
+                    scale = np.where(np.isfinite(r).all(axis=1), 1.0, np.nan)
                 else:
                     scale = np.zeros(pos.size)
             for k, i in enumerate(pos):
