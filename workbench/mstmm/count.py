@@ -99,12 +99,16 @@ def _bending(EI: float, m: float, length: float, w: float) -> tuple[list[float],
     e2 = math.exp(-2 * lam)
     t = 2 * math.sqrt(e2) / (1 + e2)               # 1 / cosh
     th = (1 - e2) / (1 + e2)                       # tanh
-    g = EI / (t - c)                               # EI cosh / (1 - cos cosh)
+    delta = t - c                                  # (1 - cos cosh) / cosh: its sign is that of 1 - cos cosh
+    i = int(lam // math.pi)
+    if delta == 0.0:                               # on a clamped-clamped frequency: D is not finite
+        return [math.inf] * 6, i
+    g = EI / delta                                 # EI cosh / (1 - cos cosh)
     f = [g * b ** 3 * (c * th + s), g * b * b * s * th, g * b ** 3 * (s * t + th),
          g * b * b * (1 - c * t), g * b * (s - c * th), g * b * (th - s * t)]
-    i = int(lam // math.pi)
-    one_minus = 1.0 - c / t                        # 1 - cos cosh
-    sg = (one_minus > 0) - (one_minus < 0)
+    # sgn(1 - cos cosh) = sgn(delta) (cosh > 0), without dividing by 1/cosh, which underflows
+    # to 0 for lambda > ~372 (review-countreview: ZeroDivisionError on a long beam)
+    sg = (delta > 0) - (delta < 0)
     return f, i - (1 - (1 - 2 * (i % 2)) * sg) // 2
 
 
@@ -223,16 +227,21 @@ class DynamicStiffness:
             raise ParameterError(f"mode count: {why[0]}")
         return out
 
-    def counts_near(self, f_hz, rel: float = 1e-10) -> tuple[np.ndarray, np.ndarray]:
+    def counts_near(self, f_hz, rel: float = 1e-10, side: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """(points, J there): J at each frequency of ``f_hz`` [Hz], or, where it is not decided
         there (on a natural or a clamped-member frequency), at the nearest of the points
         f (1 +- rel 4^k), k = 0..7, where it is (the moved points are returned). J is -1 at
-        a point where none of those is decided."""
+        a point where none of those is decided. ``side``: +1 moves points up only, -1 down
+        only (a band's upper and lower edge: a point moved inwards could pass a natural
+        frequency on the edge), 0 either way."""
+        if side not in (-1, 0, 1):
+            raise ParameterError(f"mode count: side must be -1, 0 or 1, got {side!r}")
+        dirs = np.array([1.0, -1.0] if side == 0 else [float(side)])
         f = self._check(f_hz).copy()
         out, _ = self._counts(f)
         for i in np.nonzero(out < 0)[0]:
             for k in range(8):
-                tries = f[i] * (1 + rel * 4 ** k * np.array([1.0, -1.0]))
+                tries = f[i] * (1 + rel * 4 ** k * dirs)
                 c, _ = self._counts(tries)
                 hit = np.nonzero(c >= 0)[0]
                 if hit.size:

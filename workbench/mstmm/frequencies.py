@@ -288,8 +288,12 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int | None = Non
     counter = _counter(system, count, fp)
     n_count = edges = None
     if counter is not None:
-        # the band [f_lo, f_hi] is closed: count just beyond both edges (J counts below)
-        pts, js = counter.counts_near(np.array([f_lo * (1 - COUNT_EDGE), f_hi * (1 + COUNT_EDGE)]))
+        # the band [f_lo, f_hi] is closed: count just beyond both edges (J counts below),
+        # moving an undecided edge point outwards only (review-countreview: f_lo's point moved
+        # up past a natural frequency on f_lo, which was then neither counted nor kept)
+        p_lo, j_lo = counter.counts_near(np.array([f_lo * (1 - COUNT_EDGE)]), side=-1)
+        p_hi, j_hi = counter.counts_near(np.array([f_hi * (1 + COUNT_EDGE)]), side=1)
+        pts, js = np.concatenate([p_lo, p_hi]), np.concatenate([j_lo, j_hi])
         if np.all(js >= 0):
             edges = ((float(pts[0]), int(js[0])), (float(pts[1]), int(js[1])))
             n_count = edges[1][1] - edges[0][1]
@@ -625,7 +629,8 @@ class _Evaluator:
 def _counter(system, count, fingerprint: tuple | None = None):
     """The Wittrick-Williams counter of ``system`` (:mod:`workbench.mstmm.count`) or None:
     ``count`` "auto" (where it applies), True (required: ParameterError where it does not
-    apply) or False."""
+    apply) or False. A system whose nodal assembly is refused (two rigid bodies joined
+    directly: valid for the transfer matrices) is one where it does not apply."""
     if count not in ("auto", True, False) or isinstance(count, (int, float)) and not isinstance(count, bool):
         raise ParameterError(f"count must be 'auto', True or False, got {count!r}")
     if count is False:
@@ -637,7 +642,13 @@ def _counter(system, count, fingerprint: tuple | None = None):
         if count is True:
             raise ParameterError(f"count=True: the Wittrick-Williams count does not apply here: {why}")
         return None
-    return _count.dynamic_stiffness(system, fingerprint)
+    try:
+        return _count.dynamic_stiffness(system, fingerprint)
+    except ParameterError as exc:
+        # review-countreview: count="auto" raised this for systems the scan solves
+        if count is True:
+            raise ParameterError(f"count=True: the Wittrick-Williams count does not apply here: {exc}") from exc
+        return None
 
 
 #: roots whose ``how`` says det changed sign across them: zeros of odd order of det
@@ -689,6 +700,11 @@ def _refine_by_count(counter, cell, roots: list[Root], pts: np.ndarray, xtol: fl
     for c in range(pts.size - 1):
         lo, hi, want = float(pts[c]), float(pts[c + 1]), int(js[c + 1] - js[c])
         have = [r for r in roots if lo <= r.frequency < hi]
+        if want == 0:
+            # the count proves that no natural frequency lies in [lo, hi): what the scan found
+            # there is none (review-countreview: det U_bar identically 0, a body clamped at both
+            # ends, gave an exact zero on every point and 15^6 nested rescans of such cells)
+            continue
         if sum(r.multiplicity for r in have) == want and (len(have) < 2 or depth >= COUNT_MAX_DEPTH):
             out += have
             continue
