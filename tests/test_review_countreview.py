@@ -168,3 +168,35 @@ def test_directly_joined_bodies_are_solved_without_the_count(method):
     assert res.mode_count is None and res.complete is None
     with pytest.raises(ParameterError, match="count"):
         solve_frequencies(joined, 1.0, 200.0, method=method, count=True)
+
+
+# --------------------------------------------------------------------------- fingerprint
+class _Arr(np.ndarray):
+    """An ndarray subclass (as np.matrix, np.memmap or a user's view are)."""
+
+
+class _List(list):
+    """A list subclass (its items are not public attributes)."""
+
+
+def _hinge_body_ref(k, kt, J=(0.01, 0.02, 0.015)):
+    w = np.sqrt(np.r_[np.array(k) / 2.0, np.array(kt) / np.array(J)]) / (2 * np.pi)
+    return np.sort(w[w <= 150.0])
+
+
+@pytest.mark.parametrize("count", ["auto", False])
+@pytest.mark.parametrize("wrap", [lambda v: np.array(v).view(_Arr), _List], ids=["ndarray_subclass", "list_subclass"])
+def test_in_place_change_of_a_subclass_attribute_gets_a_new_kernel(count, wrap):
+    """The faster fingerprint takes arrays by ``type(v) is np.ndarray`` and sequences by
+    ``type(v) is list / tuple``: an ndarray or list subclass fell through to its (empty)
+    public __dict__, so its fingerprint was a constant and an in-place change of it kept
+    the cached kernel and count (the old system's frequencies; the previous _freeze used
+    isinstance). A Hinge (no cache of its own). Closed form sqrt(k/m), sqrt(k_t/J)."""
+    k, kt = [1e5, 2e5, 3e5], (1e3, 2e3, 3e3)
+    hinge = Hinge(k, kt)
+    ch = Chain([hinge, RigidBodyElement(2.0, np.diag([0.01, 0.02, 0.015]))])
+    hinge.stiffness = wrap(k)
+    np.testing.assert_allclose(natural_frequencies(ch, 1.0, 150.0, count=count), _hinge_body_ref(k, kt), rtol=1e-9)
+    hinge.stiffness[0] = 4e5
+    np.testing.assert_allclose(natural_frequencies(ch, 1.0, 150.0, count=count),
+                               _hinge_body_ref([4e5, 2e5, 3e5], kt), rtol=1e-9)

@@ -260,6 +260,14 @@ def _freeze(v, depth: int = 0):
         return v
     if t is list or t is tuple:
         return tuple(x if type(x) in _ATOMS else _freeze(x, depth + 1) for x in v)
+    # subclasses (np.matrix, np.memmap, a list or namedtuple subclass): by value as well, not
+    # by their public __dict__, which does not hold their data (review-countreview: an
+    # in-place change of such an attribute kept the cached kernel)
+    if isinstance(v, np.ndarray):
+        return (t.__name__, v.dtype.str, v.shape, v.tobytes())
+    if isinstance(v, (list, tuple)):
+        return (t.__name__, tuple(_freeze(x, depth + 1) for x in v), _public(v, depth) if hasattr(v, "__dict__")
+                else ())
     if isinstance(v, dict):
         return tuple(sorted((str(a), _freeze(b, depth + 1)) for a, b in v.items()))
     if hasattr(v, "__dict__"):
