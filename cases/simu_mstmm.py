@@ -161,6 +161,7 @@ class Results:
     modal_wn: np.ndarray                  # Hz, undamped natural frequencies of the modal model
     bode_f: np.ndarray                    # Hz
     bode_db: np.ndarray                   # dB re 1 m/s^2/N
+    plain: object = None                  # FrequencyResult over BAND_HZ by the scan alone (count=False)
 
     @property
     def err_equal(self) -> np.ndarray:
@@ -186,7 +187,8 @@ class Results:
                 "max_error_pct_equal_accuracy": float(np.max(np.abs(self.err_equal))),
                 "t_mstmm_s": self.t_mstmm, "t_fe_s": self.t_fe, "speed_ratio_fe_over_mstmm": self.ratio,
                 "roots_in_band": len(self.wide.frequencies), "poles_rejected": len(self.wide.poles),
-                "wittrick_williams_count": self.wide.mode_count, "complete": self.wide.complete}
+                "wittrick_williams_count": self.wide.mode_count, "complete": self.wide.complete,
+                "roots_scan_without_count": None if self.plain is None else len(self.plain.frequencies)}
 
 
 def analyse(**overrides: float) -> Results:
@@ -200,6 +202,9 @@ def analyse(**overrides: float) -> Results:
     f_eq, t_fe = time_fe(tree, n_eq)
     f_conv, _ = time_fe(tree, 32, repeat=1)
     wide = solve_frequencies(tree, BAND_HZ[0], BAND_HZ[1], n_grid=1500)
+    # the paper's method, for the all_modes claim: the scan without the count (with the count
+    # the scan is refined until its roots match it, so comparing them would be circular)
+    plain = solve_frequencies(tree, BAND_HZ[0], BAND_HZ[1], n_grid=1500, count=False)
     fe_wide = fe_model(tree, 32).frequencies()
     fe_wide = fe_wide[(fe_wide >= BAND_HZ[0]) & (fe_wide <= BAND_HZ[1])]
     shapes = mode_shapes(tree, result=res, n_modes=N_MODES)
@@ -220,7 +225,7 @@ def analyse(**overrides: float) -> Results:
     H = np.array([complex(np.squeeze(ss(1j * wi))) for wi in w])
     return Results(apply_overrides(PARAMS, overrides), f_m, f_eq, f_conv, n_eq, fe_model(tree, n_eq).n_dof, t_m,
                    t_fe, res, wide, fe_wide, shapes, x, defl, mod.n_states, wn, w / (2 * np.pi),
-                   20 * np.log10(np.abs(H)))
+                   20 * np.log10(np.abs(H)), plain)
 
 
 # --------------------------------------------------------------------------- claims
@@ -240,11 +245,12 @@ def claims(r: Results) -> list[Claim]:
                       "benchmarks/mstmm.py."),
         Claim("all_modes", f"sign change and bisection on the scanned band find every natural frequency "
               f"(here {BAND_HZ[0]:g}-{BAND_HZ[1]:g} Hz)", "seed 000 sec. 2.3, Fig. 3",
-              r.wide.mode_count, len(r.wide.frequencies), "", "identity",
+              r.wide.mode_count, len(r.plain.frequencies), "", "identity",
               reading="a scan alone proves nothing (double roots do not change sign, poles do); the paper's value "
                       "here is the Wittrick-Williams count J(f_hi) - J(f_lo) of the same model (exact dynamic "
                       "stiffness of the beam, lumped bodies and springs, LDL^T inertia: workbench.mstmm.count), "
-                      f"the workbench's the roots found with multiplicity (FE, 32 beam elements: {len(r.fe_wide)})"),
+                      "the workbench's the roots found with multiplicity by the scan alone (count=False, "
+                      f"{r.plain.grid.size} points; FE, 32 beam elements: {len(r.fe_wide)})"),
         Claim("table1_hz", "first six SIMU frequencies 18.17, 37.44, 48.17, 48.41, 62.00, 93.30 Hz",
               "seed 000 Table 1", "18.17, 37.44, 48.17, 48.41, 62.00, 93.30 Hz",
               ", ".join(f"{v:.2f}" for v in r.f_mstmm) + " Hz", comparison="reading",
@@ -288,8 +294,10 @@ def report(r: Results, rep) -> None:
               "First six natural frequencies; error = FE / MSTMM - 1. The coarsest FE mesh within 0.1 % of MSTMM "
               "is the 'equal accuracy' one.")
     rep.table(["route", "time [s]", "size"],
-              [[f"MSTMM: {r.scan.grid.size}-point scan of 5-150 Hz (det U_bar by the compiled kernel) + refinement, "
-                f"complete by the Wittrick-Williams count ({r.scan.mode_count} modes)", r.t_mstmm, "18 x 18 U_bar"],
+              [[f"MSTMM: {r.scan.grid.size}-point scan of 5-150 Hz (det U_bar, {r.scan.method} route) + refinement, "
+                + (f"complete by the Wittrick-Williams count ({r.scan.mode_count} modes)" if r.scan.complete else
+                   f"NOT proven complete (Wittrick-Williams count: {r.scan.mode_count})"), r.t_mstmm,
+                "18 x 18 U_bar"],
                [f"FE: assemble M, K ({r.n_equal} beam elements) + dense eigh", r.t_fe, f"{r.fe_dofs} DOF"],
                ["ratio t_FE / t_MSTMM", r.ratio, ""]],
               "Wall time, best of 3 (this machine). The paper: MSTMM 0.775 s, ordinary dynamics 131.672 s, 169.9x.")
