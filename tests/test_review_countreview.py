@@ -85,7 +85,7 @@ def _two_mass(k1, k2, m1, m2):
     eigenvalue as det / the upper one)."""
     a, d, b = (k1 + k2) / m1, k2 / m2, k2 / math.sqrt(m1 * m2)
     hi = 0.5 * (a + d) + math.sqrt(0.25 * (a - d) ** 2 + b * b)
-    lo = (a * d - b * b) / hi
+    lo = k1 * k2 / (m1 * m2) / hi                     # = (a d - b^2) / hi, without the cancellation
     return [math.sqrt(lo) / (2 * math.pi), math.sqrt(hi) / (2 * math.pi)]
 
 
