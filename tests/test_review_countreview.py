@@ -225,3 +225,28 @@ def test_simu_all_modes_claim_tests_the_scan_not_the_count_against_itself(monkey
     monkeypatch.setattr(case, "solve_frequencies", lossy)
     c = {x.id: x for x in case.claims(case.analyse())}["all_modes"]
     assert c.verdict != "agree"
+
+
+# --------------------------------------------------------------------------- the count argument
+def _feedback_chain():
+    """Two bodies on a spring set with active feedback: the count does not apply."""
+    from workbench.mstmm import Feedback, Point, SpringDamper, SpringSet
+    ss = SpringSet([SpringDamper((0.0, sy * 0.1, sz * 0.1), (1e6, 3e5, 4e5)) for sy, sz in
+                    [(1, 1), (1, -1), (-1, 1), (-1, -1)]], feedback=Feedback(Point("e0"), kd=(1e3, 0.0, 0.0)))
+    return Chain([RigidBodyElement(2.0, (0.01, 0.02, 0.015)), ss, RigidBodyElement(1.0, (0.01, 0.01, 0.01))],
+                 "free", "clamped")
+
+
+def test_count_np_true_requires_the_count_and_wrong_types_are_type_errors():
+    """count=np.True_ (from a numpy array of options) passed the check as == True but was not
+    ``is True``: the requirement was silently dropped (mode_count None). Wrong types
+    (1, 1.0, None) gave ValueError, not TypeError."""
+    ch = _feedback_chain()
+    with pytest.raises(ParameterError, match="count=True"):
+        solve_frequencies(ch, 1.0, 100.0, count=np.True_)
+    for bad in (1, 1.0, None):
+        with pytest.raises(TypeError, match="count"):
+            solve_frequencies(ch, 1.0, 100.0, count=bad)
+    with pytest.raises(ValueError, match="count"):
+        solve_frequencies(ch, 1.0, 100.0, count="yes")
+    assert solve_frequencies(ch, 1.0, 100.0, count=np.False_).mode_count is None

@@ -631,7 +631,11 @@ def _counter(system, count, fingerprint: tuple | None = None):
     ``count`` "auto" (where it applies), True (required: ParameterError where it does not
     apply) or False. A system whose nodal assembly is refused (two rigid bodies joined
     directly: valid for the transfer matrices) is one where it does not apply."""
-    if count not in ("auto", True, False) or isinstance(count, (int, float)) and not isinstance(count, bool):
+    if isinstance(count, np.bool_):
+        count = bool(count)                  # review-countreview: np.True_ was taken as "auto"
+    if not isinstance(count, (bool, str)):
+        raise ArgumentTypeError(f"count must be 'auto', True or False, got {type(count).__name__} {count!r}")
+    if count not in ("auto", True, False):
         raise ParameterError(f"count must be 'auto', True or False, got {count!r}")
     if count is False:
         return None
