@@ -250,3 +250,36 @@ def test_count_np_true_requires_the_count_and_wrong_types_are_type_errors():
     with pytest.raises(ValueError, match="count"):
         solve_frequencies(ch, 1.0, 100.0, count="yes")
     assert solve_frequencies(ch, 1.0, 100.0, count=np.False_).mode_count is None
+
+
+# --------------------------------------------------------------------------- memory of the count
+def test_count_of_a_chain_of_sixty_beams_needs_little_memory():
+    """DynamicStiffness stored, per beam, its 16 dense congruences P^T pattern P on all
+    n_dof^2 entries: 60 beams (n_dof 360) took ~1 GB and seconds, so solve_frequencies'
+    default (count="auto") could not run on a long chain the scan solves. Peak memory of
+    building the counter and counting at two points (tracemalloc traces numpy's buffers).
+    Reference: the 60 equal beams are one 30 m cantilever (its frequency equations)."""
+    import tracemalloc
+
+    n, seg = 60, 0.5
+    p = dict(EA=2e8, EIy=3e5, EIz=1.5e5, GJ=1e5, mass_per_length=10.0, polar_inertia_per_length=0.02)
+    ch = Chain([Beam(seg, **p) for _ in range(n)], "clamped", "free")
+    Lt = n * seg
+    f_test = np.array([3.0, 41.0])
+    ref = []
+    for EI in (p["EIy"], p["EIz"]):
+        c = (EI / p["mass_per_length"]) ** 0.5 / Lt ** 2 / (2 * np.pi)
+        ref += list(c * _cantilever_lambdas((f_test[-1] / c) ** 0.5 + 1) ** 2)
+    for stiff, inertia in ((p["EA"], p["mass_per_length"]), (p["GJ"], p["polar_inertia_per_length"])):
+        c = math.sqrt(stiff / inertia) / (2 * Lt) / (2 * np.pi)
+        ref += [(2 * k - 1) * math.pi * c for k in range(1, 20)]
+    ref = np.array(ref)
+    want = [int(np.sum(ref < f)) for f in f_test]
+    tracemalloc.start()
+    try:
+        counts = dynamic_stiffness(ch).counts_below(f_test)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert counts.tolist() == want
+    assert peak < 50e6, f"peak {peak / 1e6:.0f} MB"

@@ -192,25 +192,33 @@ class DynamicStiffness:
         parts = assemble(system, 1, mesh_beams=False)
         self.K, self.M = 0.5 * (parts.K + parts.K.T), 0.5 * (parts.M + parts.M.T)
         self.beams = parts.beams
-        self.n_dof = n = self.K.shape[0]
-        # D(omega) = sum_k c_k(omega) G_k with c = [1, -omega^2, the beams' entries]: one
-        # product per call, the congruences P^T pattern P done here once
-        G = [self.K.ravel(), self.M.ravel()]
+        self.n_dof = self.K.shape[0]
+        # each beam acts on the few nodal DOFs its end DOFs depend on (those of its end
+        # points, or of the rigid bodies they are slaves of): keep P on those columns only.
+        # (review-countreview: the dense congruences P^T pattern P of every beam, 16 n_dof^2
+        # numbers per beam, took 300 MB and 1 s for a chain of 40 beams, O(n_beams^3))
+        n = self.n_dof
+        self._maps = []
         for _, P in self.beams:
-            G.extend((P.T @ E @ P).ravel() for E in _PATTERNS)
-        self._G = np.array(G).reshape(len(G), n * n)
+            cols = np.nonzero(np.any(P != 0, axis=0))[0]
+            Pc = P[:, cols]
+            # the 16 congruences Pc^T pattern Pc (k x k each) and where they go in D (flat)
+            G = np.array([(Pc.T @ E @ Pc).ravel() for E in _PATTERNS])
+            self._maps.append(((cols[:, None] * n + cols[None, :]).ravel(), G))
 
     def matrix(self, omega) -> tuple[np.ndarray, np.ndarray]:
         """(D(omega) on the nodal DOFs, J0(omega)) at ``omega`` [rad/s], stacked over an array
         ((N, n_dof, n_dof), (N,)) or for a number (n_dof x n_dof, int)."""
         w = np.atleast_1d(np.asarray(omega, float))
-        coef = [np.ones_like(w)[:, None], -(w * w)[:, None]]
+        n = self.n_dof
+        D = (self.K.ravel()[None] - (w * w)[:, None] * self.M.ravel()[None])
         j0 = np.zeros(w.size, int)
-        for beam, _ in self.beams:
+        for (beam, _), (idx, G) in zip(self.beams, self._maps):
             v, j = _beam_values(beam, w)
-            coef.append(v)
+            D[:, idx] += v @ G
+            D[~np.all(np.isfinite(v), axis=1)] = np.nan                # on a clamped-member frequency
             j0 += j
-        D = (np.concatenate(coef, axis=1) @ self._G).reshape(w.size, self.n_dof, self.n_dof)
+        D = D.reshape(w.size, n, n)
         return (D[0], int(j0[0])) if np.ndim(omega) == 0 else (D, j0)
 
     def counts_below(self, f_hz) -> np.ndarray:
