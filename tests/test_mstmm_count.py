@@ -198,12 +198,7 @@ def test_beam_dynamic_stiffness_stacks_over_an_array():
         np.testing.assert_allclose(_transfer_stiffness(beam, w), D[k], rtol=0, atol=1e-11 * np.abs(D[k]).max())
 
 
-_UNDERFLOW = pytest.mark.xfail(strict=True, raises=ZeroDivisionError, reason=(
-    "DEFECT count._bending: 1/cosh(lambda) = t underflows to 0 for lambda > ~372.5 "
-    "(exp(-2 lambda) = 0) and 'one_minus = 1.0 - c / t' divides by zero"))
-
-
-@pytest.mark.parametrize("lam", [370.0, pytest.param(373.0, marks=_UNDERFLOW), pytest.param(1e3, marks=_UNDERFLOW)])
+@pytest.mark.parametrize("lam", [370.0, 373.0, 1e3])      # 1/cosh underflows beyond ~372.5 (was a ZeroDivisionError)
 def test_beam_dynamic_stiffness_stays_finite_at_huge_lambda(lam):
     """The closed forms are scaled by cosh lambda so that they stay finite for any lambda
     (the module's promise); the clamped count there matches the brute-force count."""
@@ -771,9 +766,6 @@ def test_degenerate_system_is_refused_or_flagged():
     assert res.complete is False
 
 
-@pytest.mark.xfail(strict=True, raises=ZeroDivisionError, reason=(
-    "DEFECT count._bending: lambda > ~372.5 (1/cosh underflows to 0): mode_count raises ZeroDivisionError "
-    "instead of counting (a 20 m beam at ~7 kHz)"))
 def test_mode_count_of_a_long_beam_at_high_lambda():
     """A 20 m cantilever up to lambda = 400 in its softer plane: the count equals the
     analytic count of clamped-free bending roots (1 + cos cosh = 0: x_k ~ (k - 1/2) pi) of both

@@ -637,8 +637,13 @@ class _Evaluator:
 def _counter(system, count, fingerprint: tuple | None = None):
     """The Wittrick-Williams counter of ``system`` (:mod:`workbench.mstmm.count`) or None:
     ``count`` "auto" (where it applies), True (required: ParameterError where it does not
-    apply) or False."""
-    if count not in ("auto", True, False) or isinstance(count, (int, float)) and not isinstance(count, bool):
+    apply) or False. A system whose nodal assembly is refused (two rigid bodies joined
+    directly: valid for the transfer matrices) is one where it does not apply."""
+    if isinstance(count, np.bool_):
+        count = bool(count)                  # review-countreview: np.True_ was taken as "auto"
+    if not isinstance(count, (bool, str)):
+        raise ArgumentTypeError(f"count must be 'auto', True or False, got {type(count).__name__} {count!r}")
+    if count not in ("auto", True, False):
         raise ParameterError(f"count must be 'auto', True or False, got {count!r}")
     if count is False:
         return None
@@ -649,7 +654,13 @@ def _counter(system, count, fingerprint: tuple | None = None):
         if count is True:
             raise ParameterError(f"count=True: the Wittrick-Williams count does not apply here: {why}")
         return None
-    return _count.dynamic_stiffness(system, fingerprint)
+    try:
+        return _count.dynamic_stiffness(system, fingerprint)
+    except ParameterError as exc:
+        # review-countreview: count="auto" raised this for systems the scan solves
+        if count is True:
+            raise ParameterError(f"count=True: the Wittrick-Williams count does not apply here: {exc}") from exc
+        return None
 
 
 #: roots whose ``how`` says det changed sign across them: zeros of odd order of det
@@ -710,8 +721,13 @@ def _refine_by_count(counter, cell, roots: list[Root], pts: np.ndarray, xtol: fl
     for c in range(pts.size - 1):
         lo, hi, want = float(pts[c]), float(pts[c + 1]), int(js[c + 1] - js[c])
         have = [r for r in roots if lo <= r.frequency < hi]
-        if want == 0 or _matches(have, want):
-            out += have if want else []
+        if want == 0:
+            # the count proves that no natural frequency lies in [lo, hi): what the scan found
+            # there is none (review-countreview: det U_bar identically 0, a body clamped at both
+            # ends, gave an exact zero on every point and 15^6 nested rescans of such cells)
+            continue
+        if _matches(have, want):
+            out += have
             continue
         if depth >= COUNT_MAX_DEPTH or _tiny(lo, hi, xtol):
             r2, ok2 = _bisect_by_count(counter, lo, hi, int(js[c]), int(js[c + 1]), have, xtol)
