@@ -250,19 +250,21 @@ class DynamicStiffness:
             raise ParameterError(f"mode count: {why[0]}")
         return out
 
-    def counts_near(self, f_hz, rel: float = 1e-10, side: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    def counts_near(self, f_hz, rel: float = 1e-10, side=0) -> tuple[np.ndarray, np.ndarray]:
         """(points, J there): J at each frequency of ``f_hz`` [Hz], or, where it is not decided
         there (on a natural or a clamped-member frequency), at the nearest of the points
         f (1 +- rel 4^k), k = 0..7, where it is (the moved points are returned). J is -1 at
         a point where none of those is decided. ``side``: +1 moves points up only, -1 down
         only (a band's upper and lower edge: an edge moved inwards could pass a natural
-        frequency on the edge, which would then be neither counted nor kept), 0 either way."""
-        if side not in (-1, 0, 1):
-            raise ParameterError(f"mode count: side must be -1, 0 or 1, got {side!r}")
-        dirs = np.array([1.0, -1.0] if side == 0 else [float(side)])
+        frequency on the edge, which would then be neither counted nor kept), 0 either way;
+        one value or one per point."""
         f = self._check(f_hz).copy()
+        sides = np.broadcast_to(np.asarray(side), f.shape) if np.ndim(side) else np.full(f.shape, side)
+        if not np.all((sides == -1) | (sides == 0) | (sides == 1)):
+            raise ParameterError(f"mode count: side must be -1, 0 or 1, got {side!r}")
         out, _ = self._counts(f)
         for i in np.nonzero(out < 0)[0]:
+            dirs = np.array([1.0, -1.0] if sides[i] == 0 else [float(sides[i])])
             for k in range(8):
                 tries = f[i] * (1 + rel * 4 ** k * dirs)
                 c, _ = self._counts(tries)

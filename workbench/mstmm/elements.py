@@ -25,6 +25,7 @@ has a pole: the root finder must not mistake it for a natural frequency).
 """
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from typing import Sequence
@@ -52,6 +53,22 @@ def __getattr__(name: str):
         return globals()[new]
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
+_SERIALS = itertools.count(1)
+#: private attributes of an Element that are no caches
+_KEPT = ("_serial", "_version", "_by_value")
+
+
+def _immutable(v) -> bool:
+    """True if ``v`` cannot change in place: a number, string or None, a tuple of such, a
+    frozen dataclass of this module, or a read-only ndarray that owns its data."""
+    if v is None or type(v) in (bool, int, float, complex, str):
+        return True
+    if type(v) is tuple:
+        return all(_immutable(x) for x in v)
+    if type(v) is np.ndarray:
+        return not v.flags.writeable and v.base is None
+    return type(v) in (SpringDamper, Feedback, Point)
+
 #: largest lambda*length of one beam segment; longer beams are split (and the assembly
 #: re-orthonormalises after every segment) so that e^(lambda x) neither overflows nor
 #: swamps the oscillating solutions within one segment
@@ -59,9 +76,39 @@ MAX_SEGMENT_Z = 3.0
 
 
 class Element:
-    """Base class: an element with ``n_inputs`` input ends and one output end."""
+    """Base class: an element with ``n_inputs`` input ends and one output end.
+
+    Parameters are read-only in place (the elements' arrays are not writeable, their
+    sequences are tuples); assigning an attribute is allowed and gives the element a new
+    ``version`` (and drops its private caches), so that the caches keyed on it (compiled
+    kernels, mode counters) never serve the old values. Every element has a ``serial``
+    unique in the process."""
 
     n_inputs: int = 1
+
+    def __new__(cls, *args, **kwargs):
+        obj = super().__new__(cls)
+        serial = next(_SERIALS)
+        object.__setattr__(obj, "_serial", serial)
+        object.__setattr__(obj, "_version", serial)
+        return obj
+
+    def __setattr__(self, name: str, value) -> None:
+        object.__setattr__(self, name, value)
+        if name[0] != "_":
+            d = self.__dict__
+            for k in [k for k in d if k[0] == "_" and k not in _KEPT]:
+                del d[k]                                  # private caches of the old values
+            object.__setattr__(self, "_version", next(_SERIALS))
+            if not _immutable(value):
+                # a value that can change in place (a list, a writeable array): the version
+                # cannot stand for it; the caches key this element by its values from now on
+                object.__setattr__(self, "_by_value", True)
+
+    @property
+    def version(self) -> tuple[int, int]:
+        """(serial, version): changes whenever a public attribute is assigned."""
+        return self._serial, self._version
 
     def factors(self, omega: np.ndarray, damped: bool = False) -> list[np.ndarray]:
         """Transfer matrices (N, 12, 12) to apply in order (product = U of port 0)."""
@@ -315,6 +362,7 @@ class RigidBodyElement(Element):
             raise ParameterError(f"RigidBodyElement inertia: principal moments {ev[0]:g}, {ev[1]:g}, {ev[2]:g} "
                                  f"kg m^2 violate the triangle inequality I3 <= I1 + I2 (no mass "
                                  f"distribution has them)")
+        J.setflags(write=False)
         self.inertia = J
         length = check_nonnegative("RigidBodyElement length", length)
         self.length = length
@@ -322,10 +370,10 @@ class RigidBodyElement(Element):
             inputs = [(-length / 2, 0.0, 0.0)]
         if isinstance(inputs, (str, bytes)) or not hasattr(inputs, "__len__"):
             raise ArgumentTypeError(f"RigidBodyElement inputs must be a list of 3-vectors, got {inputs!r}")
-        self.inputs = [np.array(_vec3(f"RigidBodyElement inputs[{i}]", p)) for i, p in enumerate(inputs)]
+        self.inputs = tuple(_frozen(_vec3(f"RigidBodyElement inputs[{i}]", p)) for i, p in enumerate(inputs))
         if not self.inputs:
             raise ParameterError("RigidBodyElement inputs: give at least one input end")
-        self.output = np.array(_vec3("RigidBodyElement output",
+        self.output = _frozen(_vec3("RigidBodyElement output",
                                      (length / 2, 0.0, 0.0) if output is None else output))
         self.n_inputs = len(self.inputs)
 
@@ -490,7 +538,7 @@ class SpringSet(Element):
             raise ArgumentTypeError(f"SpringSet mounts must be a list of SpringDamper, got {mounts!r}")
         if not mounts:
             raise ParameterError("SpringSet mounts: give at least one SpringDamper")
-        self.mounts = []
+        built = []
         for i, mt in enumerate(mounts):
             if not isinstance(mt, SpringDamper):
                 try:
@@ -500,8 +548,9 @@ class SpringSet(Element):
                                             f"stiffness[, damping]), got {mt!r}") from None
                 except ParameterError as exc:
                     raise ParameterError(f"SpringSet mounts[{i}]: {exc}") from None
-            self.mounts.append(mt)
-        self.offset = np.array(_vec3("SpringSet offset", offset))
+            built.append(mt)
+        self.mounts = tuple(built)
+        self.offset = _frozen(_vec3("SpringSet offset", offset))
         if feedback is not None and not isinstance(feedback, Feedback):
             raise ArgumentTypeError(f"SpringSet feedback must be a Feedback or None, got {type(feedback).__name__}")
         self.feedback = feedback
@@ -666,6 +715,13 @@ class Absorber(Element):
         """Displacement of the absorber mass for the point displacement ``u`` at ``omega``."""
         k = np.asarray(self.stiffness)
         return k / (k - self.mass * omega ** 2) * u
+
+
+def _frozen(v) -> np.ndarray:
+    """A float array that cannot be changed in place (an element parameter)."""
+    a = np.array(v, dtype=float)
+    a.setflags(write=False)
+    return a
 
 
 def _vec3(name: str, v) -> tuple[float, float, float]:

@@ -290,10 +290,9 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int | None = Non
     if counter is not None:
         # the band [f_lo, f_hi] is closed: count just beyond both edges (J counts below),
         # moving an undecided edge outwards only
-        p_lo, j_lo = counter.counts_near(np.array([f_lo * (1 - COUNT_EDGE)]), side=-1)
-        p_hi, j_hi = counter.counts_near(np.array([f_hi * (1 + COUNT_EDGE)]), side=1)
-        if j_lo[0] >= 0 and j_hi[0] >= 0:
-            edges = ((float(p_lo[0]), int(j_lo[0])), (float(p_hi[0]), int(j_hi[0])))
+        pts, js = counter.counts_near(np.array([f_lo * (1 - COUNT_EDGE), f_hi * (1 + COUNT_EDGE)]), side=[-1, 1])
+        if np.all(js >= 0):
+            edges = ((float(pts[0]), int(js[0])), (float(pts[1]), int(js[1])))
             n_count = edges[1][1] - edges[0][1]
         else:
             _, inner = counter.counts_near(f_lo + (f_hi - f_lo) * np.array([0.2113, 0.5, 0.7887]))

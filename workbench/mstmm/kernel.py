@@ -301,9 +301,19 @@ def _public(v, depth: int = 0) -> tuple:
                  if a[0] != "_")
 
 
+#: element classes whose parameters cannot change in place (read-only arrays, tuples, frozen
+#: dataclasses): their (serial, version) stands for their parameters (Element.__setattr__)
+_VERSIONED = frozenset((Beam, RigidBodyElement, SpringSet, Hinge, Absorber))
+
+
 def _fingerprint(system: Tree) -> tuple:
-    """Identity, type and public parameters of every element of ``system`` (kernel_for's key)."""
-    return tuple((name, id(el), type(el), _public(el)) for name, el in system.elements.items())
+    """Identity, type and public parameters of every element of ``system`` (kernel_for's key):
+    for the package's own elements their (serial, version), which every assignment of a
+    parameter renews (their parameters cannot be changed in place), unless a value that can
+    change in place was assigned to one; for any other element its parameters by value."""
+    return tuple((name, type(el), el._serial, el._version)
+                 if type(el) in _VERSIONED and "_by_value" not in el.__dict__
+                 else (name, id(el), type(el), _public(el)) for name, el in system.elements.items())
 
 
 def _program(tree: Tree, w_hi: float):
