@@ -194,3 +194,21 @@ def test_a_child_forked_while_a_kernel_is_busy_does_not_deadlock():
     os.kill(pid, 9)
     os.waitpid(pid, 0)
     pytest.fail("the forked child deadlocked on a kernel lock")
+
+
+def test_brent_in_c_returns_log_det_at_each_root_as_the_kernel_evaluates_it():
+    """DetKernel.brackets(with_ld=True): log|det| at each refined root is Brent's last
+    evaluation (the compiled scan's root test uses it instead of a second call); it must be
+    the kernel's own value there (a second evaluation), and the roots the closed form
+    sqrt(k / m) of a body on a hinge."""
+    body = RigidBodyElement(2.0, np.diag([0.01, 0.02, 0.015]))
+    ch = Chain([Hinge((1e5, 2e5, 3e5), (1e3, 2e3, 3.3e3)), body])
+    k = K.kernel_for(ch, 200.0)
+    ref = np.sqrt(np.array([1e5, 2e5, 3e5]) / 2.0) / (2 * np.pi)
+    a, b = ref * 0.97, ref * 1.02
+    out_a, out_b = k(2 * np.pi * a), k(2 * np.pi * b)
+    r, its, ld = k.brackets(a, b, out_a[:, 0], out_b[:, 0], out_a[:, 1], out_b[:, 1], 1e-13, with_ld=True)
+    assert np.all(its > 0)
+    np.testing.assert_allclose(r, ref, rtol=1e-12)
+    np.testing.assert_array_equal(ld, k(2 * np.pi * r)[:, 1])
+    assert np.all(ld < np.minimum(out_a[:, 1], out_b[:, 1]) - 5)      # far below the bracket ends

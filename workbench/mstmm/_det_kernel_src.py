@@ -325,9 +325,10 @@ void mstmm_det(int npts, const double *omega, int nops, const int *ops, const do
  * exact zero of det, or at a trial point where the matrix is not finite (a pole: returned for
  * the caller's root test). iters[q] < 0: no convergence in maxit evaluations. */
 static double fval(double x, double ref, int nops, const int *ops, const double *cst, const int *fin,
-                   int n, int nslots, double *work, int *bad) {
+                   int n, int nslots, double *work, int *bad, double *ld) {
     double o[4];
     one(6.283185307179586 * x, nops, ops, cst, fin, n, nslots, work, o);
+    *ld = o[1];
     if (o[0] != o[0]) { *bad = 1; return 0.0; }
     if (o[0] == 0.0) return 0.0;
     double e = o[1] - ref;
@@ -338,7 +339,7 @@ static double fval(double x, double ref, int nops, const int *ops, const double 
 void mstmm_brackets(int nb, const double *A, const double *B, const double *SA, const double *SB,
                     const double *LA, const double *LB, double xtol, int maxit, int nops, const int *ops,
                     const double *cst, const int *fin, int n, int nslots, double *work, double *root,
-                    int *iters) {
+                    int *iters, double *rootld) {
     const double EPS = 2.220446049250313e-16;
     for (int q = 0; q < nb; q++) {
         double a = A[q], b = B[q];
@@ -346,12 +347,15 @@ void mstmm_brackets(int nb, const double *A, const double *B, const double *SA, 
         double ea = LA[q] - ref, eb = LB[q] - ref;
         double fa = SA[q] * exp(ea < -700.0 ? -700.0 : ea), fb = SB[q] * exp(eb < -700.0 ? -700.0 : eb);
         double c = a, fc = fa, d = b - a, e = d;
+        double lda = LA[q], ldb = LB[q], ldc = lda;   /* log|det| at a, b, c (b: the root at the end) */
         int it = 0, bad = 0, done = 0;
-        if (fa == 0.0) { root[q] = a; iters[q] = 0; continue; }
-        if (fb == 0.0) { root[q] = b; iters[q] = 0; continue; }
+        if (fa == 0.0) { root[q] = a; iters[q] = 0; rootld[q] = -INFINITY; continue; }
+        if (fb == 0.0) { root[q] = b; iters[q] = 0; rootld[q] = -INFINITY; continue; }
         for (it = 1; it <= maxit; it++) {
-            if ((fb > 0 && fc > 0) || (fb < 0 && fc < 0)) { c = a; fc = fa; d = e = b - a; }
-            if (fabs(fc) < fabs(fb)) { a = b; b = c; c = a; fa = fb; fb = fc; fc = fa; }
+            if ((fb > 0 && fc > 0) || (fb < 0 && fc < 0)) { c = a; fc = fa; ldc = lda; d = e = b - a; }
+            if (fabs(fc) < fabs(fb)) {
+                a = b; b = c; c = a; fa = fb; fb = fc; fc = fa; lda = ldb; ldb = ldc; ldc = lda;
+            }
             double tol1 = 2.0 * EPS * fabs(b) + 0.5 * xtol * fabs(b);
             double xm = 0.5 * (c - b);
             if (fabs(xm) <= tol1 || fb == 0.0) { done = 1; break; }
@@ -368,13 +372,14 @@ void mstmm_brackets(int nb, const double *A, const double *B, const double *SA, 
                 double m1 = 3.0 * xm * qq - fabs(tol1 * qq), m2 = fabs(e * qq);
                 if (2.0 * p < (m1 < m2 ? m1 : m2)) { e = d; d = p / qq; } else { d = xm; e = d; }
             } else { d = xm; e = d; }
-            a = b; fa = fb;
+            a = b; fa = fb; lda = ldb;
             b += fabs(d) > tol1 ? d : (xm > 0 ? tol1 : -tol1);
-            fb = fval(b, ref, nops, ops, cst, fin, n, nslots, work, &bad);
-            if (bad) { done = 1; break; }
+            fb = fval(b, ref, nops, ops, cst, fin, n, nslots, work, &bad, &ldb);
+            if (bad) { done = 1; ldb = NAN; break; }
         }
         root[q] = b;
         iters[q] = done ? it : -it;
+        rootld[q] = bad ? NAN : (fb == 0.0 ? -INFINITY : ldb);
     }
 }
 '''

@@ -989,13 +989,17 @@ def _scan_compiled(ev: _KernelEvaluator, grid: np.ndarray, xtol: float, order: _
         br_la.append(ld[k]); br_lb.append(ld[k + 1]); br_ref.append(max(ld[k], ld[k + 1])); br_how.append("sign change")
     if br_lo:
         a0, b0 = np.array(br_lo), np.array(br_hi)
-        r, its = ev.kernel.brackets(a0, b0, np.array(br_sa), np.array(br_sb), np.array(br_la), np.array(br_lb), xtol)
+        r, its, r_ld = ev.kernel.brackets(a0, b0, np.array(br_sa), np.array(br_sb), np.array(br_la),
+                                          np.array(br_lb), xtol, with_ld=True)
         if np.any(its < 0):
             bad = [(float(x), float(y)) for x, y, k in zip(a0, b0, its) if k < 0]
             raise RuntimeError(f"natural_frequencies: Brent did not converge in the brackets {bad} Hz")
         probes = [order.probes(float(x)) for x in r]
-        tp = np.array([v for x, pr in zip(r.tolist(), probes) for v in (x, *pr)])
-        _, t_ld, _, _ = ev.full(tp, flag=True)
+        if not any(probes) and not np.any(np.isnan(r_ld)):
+            t_ld = r_ld                 # log|det| at each root from Brent's last evaluation: no call
+        else:
+            tp = np.array([v for x, pr in zip(r.tolist(), probes) for v in (x, *pr)])
+            _, t_ld, _, _ = ev.full(tp, flag=True)
         j = 0
         for m in range(r.size):
             cnt = 1 + len(probes[m])

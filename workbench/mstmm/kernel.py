@@ -194,22 +194,25 @@ class DetKernel:
         with self._locks[buf]:
             self._fn(w.size, w.ctypes.data, *self._prog, self._works[buf].ctypes.data, res.ctypes.data)
 
-    def brackets(self, a, b, sa, sb, la, lb, xtol: float, maxit: int = 300) -> tuple[np.ndarray, np.ndarray]:
+    def brackets(self, a, b, sa, sb, la, lb, xtol: float, maxit: int = 300,
+                 with_ld: bool = False) -> tuple[np.ndarray, ...]:
         """Brent's method on every sign-change bracket [a, b] [Hz] of det U_bar (signs and
         log|det| at the ends given), in C, one evaluation per iteration; stops as scipy's
         brentq with xtol = xtol * x, at an exact zero, or at a trial point where the matrix
-        is not finite (a pole). Returns (roots [Hz], iterations; negative: not converged)."""
+        is not finite (a pole). Returns (roots [Hz], iterations; negative: not converged),
+        and with ``with_ld`` log|det U_bar| at each root as the kernel evaluated it there
+        (-inf at an exact zero, NaN where the matrix was not finite)."""
         arrs = [np.ascontiguousarray(np.ravel(v), dtype=float) for v in (a, b, sa, sb, la, lb)]
         nb = arrs[0].size
         root = np.empty(nb)
         iters = np.empty(nb, dtype=np.int32)
-        if nb == 0:
-            return root, iters
-        with self._lock:
-            self._br(nb, *(v.ctypes.data for v in arrs), float(xtol), int(maxit), *self._prog,
-                     self._work.ctypes.data, root.ctypes.data, iters.ctypes.data)
-        self.calls += int(np.abs(iters).sum())
-        return root, iters
+        ld = np.empty(nb)
+        if nb:
+            with self._lock:
+                self._br(nb, *(v.ctypes.data for v in arrs), float(xtol), int(maxit), *self._prog,
+                         self._work.ctypes.data, root.ctypes.data, iters.ctypes.data, ld.ctypes.data)
+            self.calls += int(np.abs(iters).sum())
+        return (root, iters, ld) if with_ld else (root, iters)
 
 
 # --------------------------------------------------------------------------- internals
@@ -596,7 +599,7 @@ def _library():
         lib.mstmm_brackets.argtypes = [ctypes.c_int] + [ctypes.c_void_p] * 6 + [ctypes.c_double, ctypes.c_int,
                                        ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p,
                                        ctypes.c_int, ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p,
-                                       ctypes.c_void_p]
+                                       ctypes.c_void_p, ctypes.c_void_p]
         lib.mstmm_det.restype = None
         lib.mstmm_det.argtypes = [ctypes.c_int, ctypes.c_void_p, ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p,
                                   ctypes.c_void_p, ctypes.c_int, ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p]
