@@ -220,6 +220,7 @@ class DynamicStiffness:
             # the 16 congruences Pc^T pattern Pc (k x k each) and where they go in D (flat)
             G = np.array([(Pc.T @ E @ Pc).ravel() for E in _PATTERNS])
             self._maps.append(((cols[:, None] * n + cols[None, :]).ravel(), G))
+        self._reduced = _Reduced.build(self)
 
     def matrix(self, omega) -> tuple[np.ndarray, np.ndarray]:
         """(D(omega) on the nodal DOFs, J0(omega)) at ``omega`` [rad/s], stacked over an array
@@ -281,7 +282,14 @@ class DynamicStiffness:
         return f
 
     def _counts(self, f: np.ndarray) -> tuple[np.ndarray, list[str]]:
-        """J at ``f`` [Hz], -1 where undecided, and the reasons."""
+        """J at ``f`` [Hz], -1 where undecided, and the reasons: by the lumped DOFs reduced
+        once (:class:`_Reduced`) where they could be, else on the whole D."""
+        if self._reduced is not None:
+            return self._reduced.counts(f)
+        return self._counts_direct(f)
+
+    def _counts_direct(self, f: np.ndarray) -> tuple[np.ndarray, list[str]]:
+        """J at ``f`` [Hz] from the LDL^T of the whole D, -1 where undecided, and the reasons."""
         out = np.zeros(f.size, int)
         why: list[str] = []
         pos = np.nonzero(f > 0)[0]
@@ -313,6 +321,123 @@ class DynamicStiffness:
     def count_below(self, f_hz: float) -> int:
         """J at one frequency [Hz] (:meth:`counts_below`)."""
         return int(self.counts_below(float(f_hz))[0])
+
+
+class _Reduced:
+    """The count with the lumped part of D reduced exactly, once per system.
+
+    Split the nodal DOFs into b (those a beam acts on) and the lumped rest. The massless
+    lumped DOFs s (points between springs) have D_ss = K_ss, positive definite, so
+    In(D) = In(K_ss) + In(D / K_ss) adds no negative eigenvalue (Haynsworth's inertia
+    additivity) and their static condensation is exact. On the massive lumped DOFs m,
+    D_mm = K_mm - w^2 M_mm is congruent (M-orthonormal modes Phi of (K_mm, M_mm),
+    eigenvalues lam) to diag(lam - w^2): it has as many negative eigenvalues as lam < w^2,
+    and the Schur complement on b is S = D_bb - (C - w^2 E) diag(1 / (lam - w^2)) (C - w^2
+    E)^T with C = K_bm Phi, E = M_bm Phi. So J = J0 + #{lam < w^2} + s{S}: one small
+    matrix per frequency (6 x 6 for the SIMU tree's one free beam end) instead of the
+    54 x 54 D, all frequencies in one batched call. Where lam = w^2 (a natural frequency of
+    the lumped part with the beams' DOFs held) or S is singular to working precision, the
+    count is undecided there, as on the whole D."""
+
+    @classmethod
+    def build(cls, ds: "DynamicStiffness") -> "_Reduced | None":
+        """The reduction of ``ds``, or None where it does not apply (a massless lumped DOF
+        that no spring holds, a singular lumped mass matrix)."""
+        try:
+            return cls(ds)
+        except (np.linalg.LinAlgError, ValueError):
+            return None
+
+    def __init__(self, ds: "DynamicStiffness") -> None:
+        K, M, n = ds.K, ds.M, ds.n_dof
+        b = sorted({int(c) for idx, _ in ds._maps for c in np.unique(idx // n)})
+        lumped = np.setdiff1d(np.arange(n), b)
+        massless = lumped[~np.any(M[lumped] != 0, axis=1)]
+        m = np.setdiff1d(lumped, massless)
+        keep = np.concatenate([m, np.array(b, dtype=int)]).astype(int)
+        if massless.size:
+            Kss = K[np.ix_(massless, massless)]
+            L = np.linalg.cholesky(Kss)                  # LinAlgError: not positive definite
+            X = np.linalg.solve(L.T, np.linalg.solve(L, K[np.ix_(massless, keep)]))
+            Kt = K[np.ix_(keep, keep)] - K[np.ix_(keep, massless)] @ X
+        else:
+            Kt = K[np.ix_(keep, keep)]
+        Kt = 0.5 * (Kt + Kt.T)
+        Mt = M[np.ix_(keep, keep)]
+        nm, nb = m.size, len(b)
+        if nm:
+            np.linalg.cholesky(Mt[:nm, :nm])             # the lumped masses: positive definite
+            import scipy.linalg as sla
+
+            lam, Phi = sla.eigh(Kt[:nm, :nm], Mt[:nm, :nm])
+        else:
+            lam, Phi = np.zeros(0), np.zeros((0, 0))
+        self.lam = lam                                   # [rad^2/s^2], ascending
+        self.C = Kt[nm:, :nm] @ Phi                      # (nb, nm)
+        self.E = Mt[nm:, :nm] @ Phi
+        self.Kbb, self.Mbb = Kt[nm:, nm:], Mt[nm:, nm:]
+        self.nb = nb
+        pos = {g: i for i, g in enumerate(b)}
+        self.maps = []                                   # each beam's entries onto the b x b block (flat)
+        for (beam, _), (idx, G) in zip(ds.beams, ds._maps):
+            r, c = idx // n, idx % n
+            self.maps.append((beam, np.array([pos[int(i)] * nb + pos[int(j)] for i, j in zip(r, c)]), G))
+
+    def counts(self, f: np.ndarray) -> tuple[np.ndarray, list[str]]:
+        """J at ``f`` [Hz] (-1 where undecided) and the reasons."""
+        out = np.zeros(f.size, int)
+        why: list[str] = []
+        pos = np.nonzero(f > 0)[0]
+        if not pos.size:
+            return out, why
+        w = 2 * np.pi * f[pos]
+        w2 = w * w
+        nb, N = self.nb, pos.size
+        S = (self.Kbb.ravel()[None] - w2[:, None] * self.Mbb.ravel()[None])
+        j0 = np.zeros(N, int)
+        finite = np.ones(N, bool)
+        for beam, idx, G in self.maps:
+            v, j = _beam_values(beam, w)
+            S[:, idx] += v @ G
+            finite &= np.all(np.isfinite(v), axis=1)
+            j0 += j
+        S = S.reshape(N, nb, nb)
+        jl = np.searchsorted(self.lam, w2, side="left")            # lam < w^2
+        eps = np.finfo(float).eps
+        tol_l = 64 * (self.lam.size + 1) * eps * (np.abs(self.lam).max(initial=0.0) + w2)
+        on_mode = np.zeros(N, bool)
+        if self.lam.size:
+            den = self.lam[None, :] - w2[:, None]                   # (N, nm)
+            on_mode = np.abs(den).min(axis=1) <= tol_l
+            with np.errstate(divide="ignore", invalid="ignore"):
+                F = self.C[None] - w2[:, None, None] * self.E[None]   # (N, nb, nm)
+                T = np.einsum("nik,nk,njk->nij", F, 1.0 / den, F)
+                mag = np.einsum("nik,nk->n", F * F, 1.0 / np.abs(den))
+            S = S - T
+        else:
+            mag = np.zeros(N)
+        if nb:
+            S = 0.5 * (S + np.transpose(S, (0, 2, 1)))
+            with np.errstate(invalid="ignore"):
+                ok = finite & ~on_mode & np.all(np.isfinite(S), axis=(1, 2))
+                ev = np.linalg.eigvalsh(np.where(ok[:, None, None], S, 0.0))
+            scale = np.abs(S).max(axis=(1, 2), where=np.isfinite(S), initial=0.0) + mag
+            small = np.abs(ev).min(axis=1) <= 64 * (nb + self.lam.size) * eps * scale
+            neg = np.count_nonzero(ev < 0, axis=1)
+        else:
+            ok = finite & ~on_mode
+            small = np.zeros(N, bool)
+            neg = np.zeros(N, int)
+        for k, i in enumerate(pos):
+            if not finite[k]:
+                out[i] = -1
+                why.append(f"D(omega) is not finite at {f[i]:.17g} Hz (a clamped-member frequency)")
+            elif not ok[k] or small[k]:
+                out[i] = -1
+                why.append(f"D(omega) is singular to working precision at {f[i]:.17g} Hz (a natural frequency)")
+            else:
+                out[i] = j0[k] + int(jl[k]) + int(neg[k])
+        return out, why
 
 
 def _negative_eigenvalues(D: np.ndarray, scale: float) -> int:
