@@ -105,6 +105,21 @@ class Element:
                 # cannot stand for it; the caches key this element by its values from now on
                 object.__setattr__(self, "_by_value", True)
 
+    def __setstate__(self, state: dict) -> None:
+        """A copy (copy.copy, copy.deepcopy) or an unpickled element: its arrays read-only
+        again (deepcopy and pickle give writeable ones) and a serial of its own (the
+        original's, or another process's, would be shared: review2, an in-place change of a
+        deep copy kept the kernel and count cached under the original's key)."""
+        d = self.__dict__
+        for k, v in state.items():
+            if k not in ("_serial", "_version"):
+                d[k] = _refreeze(v)
+        if "_serial" not in d:                            # pickle protocols 0 and 1 skip __new__
+            serial = next(_SERIALS)
+            d["_serial"] = d["_version"] = serial
+        if any(not _immutable(v) for k, v in d.items() if k[0] != "_"):
+            d["_by_value"] = True
+
     @property
     def version(self) -> tuple[int, int]:
         """(serial, version): changes whenever a public attribute is assigned."""
@@ -722,6 +737,18 @@ def _frozen(v) -> np.ndarray:
     a = np.array(v, dtype=float)
     a.setflags(write=False)
     return a
+
+
+def _refreeze(v):
+    """``v`` with its (exact) ndarrays, also inside tuples, read-only and owning their data."""
+    if type(v) is np.ndarray:
+        if v.base is not None or v.flags.writeable:
+            v = v.copy()                                  # not the original's array (copy.copy shares it)
+        v.setflags(write=False)
+        return v
+    if type(v) is tuple:
+        return tuple(_refreeze(x) for x in v)
+    return v
 
 
 def _vec3(name: str, v) -> tuple[float, float, float]:

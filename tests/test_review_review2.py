@@ -1,0 +1,56 @@
+"""Regression tests of review2 (elements' versions, frequencies with the count, MPC, tiles,
+caches). Each defect is checked against an independent route (closed forms)."""
+import copy
+import pickle
+
+import numpy as np
+import pytest
+
+from workbench.mstmm import Chain, Hinge, RigidBodyElement, natural_frequencies
+
+_K = np.array([1e5, 2e5, 3e5])
+_KT = np.array([1e3, 2e3, 3e3])
+
+
+def _hinge_body(J):
+    return Chain([Hinge(tuple(_K), tuple(_KT)), RigidBodyElement(2.0, np.diag(J))])
+
+
+def _closed_form(J, f_hi=150.0):
+    """A rigid body (m = 2 kg, principal inertia J) on a clamped hinge: sqrt(K / m), sqrt(K' / J)."""
+    w = np.sqrt(np.r_[_K / 2.0, _KT / np.asarray(J, float)])
+    return np.sort(w[w <= 2 * np.pi * f_hi]) / (2 * np.pi)
+
+
+_COPIES = {"deepcopy": copy.deepcopy, "pickle": lambda x: pickle.loads(pickle.dumps(x)),
+           "pickle0": lambda x: pickle.loads(pickle.dumps(x, 0))}
+
+
+@pytest.mark.parametrize("how", sorted(_COPIES))
+@pytest.mark.parametrize("count", ["auto", False])
+def test_a_copied_elements_arrays_stay_read_only_and_its_key_its_own(how, count):
+    """copy.deepcopy and pickle gave the body writeable arrays under the original's (serial,
+    version): after a solve an in-place change of the copy's inertia was accepted and the
+    cached kernel/count returned the old frequencies (35.6 Hz instead of 25.2 Hz)."""
+    J = [0.01, 0.02, 0.015]
+    ch = _hinge_body(J)
+    orig = list(ch.elements.values())[1]
+    ch2 = _COPIES[how](ch)
+    body = list(ch2.elements.values())[1]
+    assert body.version[0] != orig.version[0]
+    np.testing.assert_allclose(natural_frequencies(ch2, 1.0, 150.0, count=count), _closed_form(J), rtol=1e-9)
+    for a in (body.inertia, body.output, body.inputs[0]):
+        with pytest.raises(ValueError, match="read-only"):
+            a[0] = 0.04
+    body.inertia = np.diag([0.04, 0.02, 0.015])
+    np.testing.assert_allclose(natural_frequencies(ch2, 1.0, 150.0, count=count),
+                               _closed_form([0.04, 0.02, 0.015]), rtol=1e-9)
+
+
+def test_a_shallow_copy_leaves_the_originals_user_array_writeable():
+    """copy.copy shares the arrays: freezing the copy's must not freeze the original's."""
+    body = RigidBodyElement(2.0, np.diag([0.01, 0.02, 0.015]))
+    user = np.diag([0.01, 0.02, 0.015])
+    body.inertia = user
+    twin = copy.copy(body)
+    assert user.flags.writeable and twin.version[0] != body.version[0]
