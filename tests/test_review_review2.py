@@ -54,3 +54,19 @@ def test_a_shallow_copy_leaves_the_originals_user_array_writeable():
     body.inertia = user
     twin = copy.copy(body)
     assert user.flags.writeable and twin.version[0] != body.version[0]
+
+
+@pytest.mark.parametrize("count", ["auto", False])
+def test_an_element_keyed_by_value_drops_its_constant_matrices_when_a_value_changes(count):
+    """A writeable array assigned to a body keys it by value; an in-place change then built a
+    new kernel and count, but from the body's cached U0, U2 of the old inertia (count=False:
+    35.6 Hz for a mode at 25.2 Hz, silently; 'auto': a lost mode)."""
+    J = [0.01, 0.02, 0.015]
+    ch = _hinge_body(J)
+    body = list(ch.elements.values())[1]
+    user = np.diag(J)
+    body.inertia = user
+    np.testing.assert_allclose(natural_frequencies(ch, 1.0, 150.0, count=count), _closed_form(J), rtol=1e-9)
+    user[0, 0] = 0.04
+    np.testing.assert_allclose(natural_frequencies(ch, 1.0, 150.0, count=count),
+                               _closed_form([0.04, 0.02, 0.015]), rtol=1e-9)

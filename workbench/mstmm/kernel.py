@@ -59,7 +59,7 @@ from pathlib import Path
 import numpy as np
 
 from .assembly import FALLBACK_MAX_Z, Tree
-from .elements import Absorber, Beam, Feedback, Hinge, Point, RigidBodyElement, SpringDamper, SpringSet
+from .elements import _KEPT, Absorber, Beam, Feedback, Hinge, Point, RigidBodyElement, SpringDamper, SpringSet
 
 __all__ = ["DetKernel", "unsupported", "kernel_for", "kernel_available", "library_path"]
 
@@ -313,7 +313,21 @@ def _fingerprint(system: Tree) -> tuple:
     change in place was assigned to one; for any other element its parameters by value."""
     return tuple((name, type(el), el._serial, el._version)
                  if type(el) in _VERSIONED and "_by_value" not in el.__dict__
-                 else (name, id(el), type(el), _public(el)) for name, el in system.elements.items())
+                 else (name, id(el), type(el), _values(el)) for name, el in system.elements.items())
+
+
+def _values(el) -> tuple:
+    """``_public(el)``; if it differs from the values seen last time (a parameter changed in
+    place), the element's private caches (its constant transfer matrices) are dropped, as an
+    assignment drops them (review2: a body keyed by value kept its cached U0, U2 of the old
+    inertia, and the new kernel and count were built from them)."""
+    pub = _public(el)
+    d = el.__dict__
+    if d.get("_values") != pub:
+        for k in [k for k in d if k[0] == "_" and k not in _KEPT]:
+            del d[k]
+        d["_values"] = pub
+    return pub
 
 
 def _program(tree: Tree, w_hi: float):
