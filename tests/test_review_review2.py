@@ -70,3 +70,28 @@ def test_an_element_keyed_by_value_drops_its_constant_matrices_when_a_value_chan
     user[0, 0] = 0.04
     np.testing.assert_allclose(natural_frequencies(ch, 1.0, 150.0, count=count),
                                _closed_form([0.04, 0.02, 0.015]), rtol=1e-9)
+
+
+@pytest.mark.parametrize("proc", [True, False])
+def test_atomic_write_follows_the_umask_of_the_moment_even_without_proc(tmp_path, monkeypatch, proc):
+    """The umask was read once (lru_cache) and guessed 0o022 where /proc/self/status has no
+    Umask line (macOS, old kernels): under umask 0o077 a library became 0644, readable by all.
+    Reference: the mode open() gives a plain file under the same umask."""
+    import os
+    import stat
+
+    import workbench.symbolic.evaluate as ev
+
+    if not proc:
+        def no_proc(*a, **k):
+            raise FileNotFoundError("/proc/self/status")
+        monkeypatch.setattr(ev, "open", no_proc, raising=False)
+    for mask in (0o022, 0o077):
+        old = os.umask(mask)
+        try:
+            ev.atomic_write(tmp_path / f"lib{mask}.so", b"x")
+            (tmp_path / f"plain{mask}").write_bytes(b"x")
+        finally:
+            os.umask(old)
+        got = stat.S_IMODE((tmp_path / f"lib{mask}.so").stat().st_mode)
+        assert got == stat.S_IMODE((tmp_path / f"plain{mask}").stat().st_mode) == 0o666 & ~mask

@@ -521,9 +521,10 @@ def atomic_write(path: Path, data: bytes) -> None:
         raise
 
 
-@functools.lru_cache(maxsize=1)
 def _umask() -> int:
-    """The process's umask (read once: os.umask can only be read by setting it)."""
+    """The process's umask now: from /proc (no side effect), else by setting and restoring it
+    under this module's lock (review2: it was read once and guessed 0o022 where /proc has no
+    Umask line, e.g. macOS: a user's 0o077 gave a cached library mode 0644)."""
     try:
         with open("/proc/self/status") as fh:
             for line in fh:
@@ -531,7 +532,13 @@ def _umask() -> int:
                     return int(line.split()[1], 8)
     except OSError:
         pass
-    return 0o022
+    with _UMASK_LOCK:
+        mask = os.umask(0o077)           # the most private mask while it is read
+        os.umask(mask)
+    return mask
+
+
+_UMASK_LOCK = threading.Lock()
 
 
 def store_in_cache(so: Path, path: Path, what: str = "compiled-kernel cache", stacklevel: int = 4) -> bool:
