@@ -95,3 +95,21 @@ def test_atomic_write_follows_the_umask_of_the_moment_even_without_proc(tmp_path
             os.umask(old)
         got = stat.S_IMODE((tmp_path / f"lib{mask}.so").stat().st_mode)
         assert got == stat.S_IMODE((tmp_path / f"plain{mask}").stat().st_mode) == 0o666 & ~mask
+
+
+@pytest.mark.parametrize("bad, exc", [(float("nan"), ValueError), (float("inf"), ValueError), (-1e-6, ValueError),
+                                      ("1e-6", TypeError), (None, TypeError)])
+def test_mpc_g_tol_is_checked(bad, exc):
+    """g_tol was taken as float(g_tol) unchecked: NaN made `violation > g_tol` False, so a
+    step leaving a hard constraint violated was served as a success (and the fused path's
+    `violation <= g_tol` failed every step)."""
+    import casadi as ca
+
+    from workbench.control.mpc import ShootingMPC
+
+    x, u = ca.SX.sym("x", 2), ca.SX.sym("u")
+    f = ca.Function("f", [x, u], [ca.vertcat(x[0] + 0.1 * x[1], x[1] + 0.1 * u)])
+    stage = ca.Function("r", [x, u], [ca.vertcat(x[0] - 1.0, 0.1 * u)])
+    g = ca.Function("g", [x, u], [x[0]])
+    with pytest.raises(exc, match="g_tol"):
+        ShootingMPC(f, stage, horizon=5, u_min=-1.0, u_max=1.0, constraint=g, g_max=0.5, g_tol=bad)

@@ -64,7 +64,7 @@ from numbers import Integral, Real
 import casadi as ca
 import numpy as np
 
-from ..params import ParameterError
+from ..params import ParameterError, check_nonnegative
 from .lqr import ControlError
 
 __all__ = ["ShootingMPC", "MPCStep", "MPCStats", "available_solvers"]
@@ -241,7 +241,8 @@ class ShootingMPC:
         self.iterations = _positive_int("iterations", iterations, "iterations")
         self.tol = float(tol)
         self.soft = bool(soft)
-        self.g_tol = float(g_tol)
+        # review2: NaN passed every hard constraint on the scan paths (viol > NaN is False)
+        self.g_tol = check_nonnegative("g_tol", g_tol)
         self._constraint = constraint
         self._g_min_arg, self._g_max_arg, self._soft_weight_arg = g_min, g_max, soft_weight
         if constraint is None and (g_min is not None or g_max is not None or soft or soft_weight is not None):
