@@ -113,3 +113,32 @@ def test_mpc_g_tol_is_checked(bad, exc):
     g = ca.Function("g", [x, u], [x[0]])
     with pytest.raises(exc, match="g_tol"):
         ShootingMPC(f, stage, horizon=5, u_min=-1.0, u_max=1.0, constraint=g, g_max=0.5, g_tol=bad)
+
+
+class _KnownModes:
+    """A stand-in for the Wittrick-Williams counter with known natural frequencies [Hz]:
+    J(f) = the number of them below f (the count's definition)."""
+
+    def __init__(self, modes):
+        self.modes = np.sort(np.asarray(modes, float))
+
+    def counts_near(self, f_hz, rel=1e-10, side=0):
+        f = np.atleast_1d(np.asarray(f_hz, float))
+        return f, np.searchsorted(self.modes, f, side="left")
+
+
+def test_merge_does_not_count_a_neighbouring_root_into_a_clusters_multiplicity():
+    """Three simple modes at 100 Hz (1 + (0, 0.9, 1.5) 1e-10): the first two are one cluster
+    (within 1e3 xtol), the third is kept apart. The cluster's count window reached 1e3 xtol
+    beyond it and took the third mode in: multiplicities 3 + 1 for 3 modes."""
+    from workbench.mstmm.frequencies import Root, _merge
+
+    xtol, f0 = 1e-13, 100.0
+    d = 1e3 * xtol * f0
+    modes = f0 + d * np.array([0.0, 0.9, 1.5])
+    out = _merge([Root(x, 1, "sign change") for x in modes], xtol, _KnownModes(modes))
+    assert [r.multiplicity for r in out] == [2, 1]
+    # a real double root split below the tolerance still gets its multiplicity from the count
+    out = _merge([Root(f0, 1, "sign change"), Root(f0 + 0.1 * d, 1, "sign change")], xtol,
+                 _KnownModes([f0, f0 + 0.1 * d, f0 + 50 * d]))
+    assert [r.multiplicity for r in out] == [2]

@@ -1660,24 +1660,30 @@ def _merge(roots: list[Root], xtol: float, counter=None) -> list[Root]:
     """The roots sorted, those within 1e3 xtol of each other (relative) taken as one (the same
     root found by two searches: the higher multiplicity stands). With the Wittrick-Williams
     ``counter``, such a cluster gets the multiplicity the count gives across it instead: two
-    distinct modes closer than that tolerance (a split of 1e-11) are not lost."""
+    distinct modes closer than that tolerance (a split of 1e-11) are not lost. The count's
+    window reaches 1e3 xtol beyond the cluster but not past half-way to the neighbouring
+    roots (review2: a root 1.5 tolerances beside a cluster was counted in the cluster's
+    multiplicity and kept as well: 4 modes for 3)."""
     roots = sorted(roots, key=lambda r: r.frequency)
     out: list[Root] = []
-    clusters: list[tuple[int, float, float]] = []
+    ext: list[list[float]] = []                           # each kept root's [lowest, highest] merged
+    merged: set[int] = set()
     for r in roots:
         if out and abs(r.frequency - out[-1].frequency) <= 1e3 * xtol * max(r.frequency, 1.0):
-            if clusters and clusters[-1][0] == len(out) - 1:
-                clusters[-1] = (len(out) - 1, clusters[-1][1], r.frequency)
-            else:
-                clusters.append((len(out) - 1, out[-1].frequency, r.frequency))
+            merged.add(len(out) - 1)
+            ext[-1][1] = r.frequency
             if r.multiplicity > out[-1].multiplicity:
                 out[-1] = r
             continue
         out.append(r)
-    if counter is not None and clusters:
-        for i, a, b in clusters:
+        ext.append([r.frequency, r.frequency])
+    if counter is not None and merged:
+        for i in sorted(merged):
+            a, b = ext[i]
             d = 1e3 * xtol * max(b, 1.0)
-            _, js = counter.counts_near(np.array([max(a - d, 0.0), b + d]))
+            lo = max(a - d, 0.0 if i == 0 else 0.5 * (ext[i - 1][1] + a))
+            hi = b + d if i == len(out) - 1 else min(b + d, 0.5 * (b + ext[i + 1][0]))
+            _, js = counter.counts_near(np.array([lo, hi]))
             if np.all(js >= 0) and js[1] - js[0] > out[i].multiplicity:
                 out[i] = Root(out[i].frequency, int(js[1] - js[0]),
                               f"{out[i].how}; multiplicity from the Wittrick-Williams count")
