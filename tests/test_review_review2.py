@@ -142,3 +142,26 @@ def test_merge_does_not_count_a_neighbouring_root_into_a_clusters_multiplicity()
     out = _merge([Root(f0, 1, "sign change"), Root(f0 + 0.1 * d, 1, "sign change")], xtol,
                  _KnownModes([f0, f0 + 0.1 * d, f0 + 50 * d]))
     assert [r.multiplicity for r in out] == [2]
+
+
+@pytest.mark.parametrize("method", ["auto", "batched"])
+def test_a_double_root_on_the_lower_band_edge_is_found_with_the_count(method):
+    """A body (2 kg, J = 0.01 kg m^2, hinge 0.05 m from its centre) on an isotropic hinge: its
+    rocking modes are a double root. With f_lo on it, the compiled route with the count
+    returned 4 of the 6 modes (complete=False): the cell rescans started on the edge, where a
+    singular-value minimum cannot be seen. Reference: FE of the same (lumped, so exact) chain."""
+    import warnings
+
+    from workbench.mstmm import fe_frequencies, solve_frequencies
+
+    ch = Chain([Hinge((1e5,) * 3, (1e3,) * 3), RigidBodyElement(2.0, np.diag([0.01] * 3), length=0.1)])
+    ref = fe_frequencies(ch, 1)
+    f_lo, f_hi = float(ref[0]), 199.26351338957002
+    assert ref[1] == pytest.approx(ref[0], rel=1e-12)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = solve_frequencies(ch, f_lo, f_hi, method=method)
+    got = np.repeat([r.frequency for r in res.roots], [r.multiplicity for r in res.roots])
+    want = ref[(ref >= f_lo * (1 - 1e-9)) & (ref <= f_hi)]
+    assert res.complete and res.mode_count == want.size == 6
+    np.testing.assert_allclose(got, want, rtol=1e-9)

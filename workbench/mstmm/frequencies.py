@@ -385,8 +385,13 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int | None = Non
             # the cells whose roots differ from their own count, scanned again with every test
             # and search (the lean compiled scan's roots stand where they match)
             def cell(lo: float, hi: float) -> list[Root]:
+                # one point beyond each end, as the band's scan has: a root on an end of the
+                # cell (a double root on f_lo, by a singular-value minimum) is then inside the
+                # scan (review2: it was lost with complete=False); the caller keeps [lo, hi)
                 q = np.linspace(lo, hi, COUNT_CELL_POINTS)
-                found, _, _, more = find(q, float(q[1] - q[0]))
+                h = float(q[1] - q[0])
+                q = np.concatenate([[max(lo - h, 0.5 * lo)], q, [hi + h]])
+                found, _, _, more = find(q, h)
                 return _merge(found + more(lo, hi), xtol, counter)
 
             gap = 1e-3 * step                  # no sliver cells at the count's edges (f_lo (1 - 1e-9) ...)
