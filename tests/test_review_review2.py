@@ -165,3 +165,37 @@ def test_a_double_root_on_the_lower_band_edge_is_found_with_the_count(method):
     want = ref[(ref >= f_lo * (1 - 1e-9)) & (ref <= f_hi)]
     assert res.complete and res.mode_count == want.size == 6
     np.testing.assert_allclose(got, want, rtol=1e-9)
+
+
+def _weak_chain(k):
+    """Three bodies (2 kg, J = 0.01 kg m^2) on hinges of translational stiffness k [N/m] and
+    torsional (1e3, 2e3, 3e3) N m/rad."""
+    els = []
+    for _ in range(3):
+        els += [Hinge((k,) * 3, (1e3, 2e3, 3e3)), RigidBodyElement(2.0, np.diag([0.01] * 3), length=0.1)]
+    return Chain(els)
+
+
+@pytest.mark.parametrize("k, proven", [(0.1, False), (10.0, False), (1e5, True)])
+def test_complete_means_every_root_is_where_the_count_puts_a_mode(k, proven):
+    """With 0.1 N/m beside 1e3 N m/rad the transfer matrices' det is ill-conditioned: its sign
+    changes in 52-120 Hz were 88.80 and 108.96 Hz for natural frequencies at 88.755 and
+    108.70 Hz, as many as the count, so each cell matched and complete was True. The count
+    now also confirms each root at 1e-8 (J(f (1 -+ 1e-8)) differ by its multiplicity).
+    Reference: FE of the lumped chain (exact); the stiff chain stays proven complete."""
+    import warnings
+
+    from workbench.mstmm import fe_frequencies, solve_frequencies
+
+    ch = _weak_chain(k)
+    ref = fe_frequencies(ch, 1)
+    want = ref[(ref >= 52.0) & (ref <= 120.0)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = solve_frequencies(ch, 52.0, 120.0)
+    got = np.repeat([r.frequency for r in res.roots], [r.multiplicity for r in res.roots])
+    accurate = got.size == want.size and np.allclose(got, want, rtol=1e-8)
+    assert res.mode_count == want.size
+    assert accurate or not res.complete                 # never complete with a root 3e-3 off
+    if proven:
+        assert res.complete and accurate

@@ -100,6 +100,10 @@ COUNT_GRID_PER_MODE = 4
 COUNT_GRID_MIN = 16
 #: n_grid=None without the count (active feedback, ``count=False``)
 DEFAULT_GRID = 1000
+#: complete=True also requires that the count confirm every root at this relative distance:
+#: J(f (1 - d)) and J(f (1 + d)) differ by its multiplicity (d at most 0.45 of the gaps to
+#: its neighbours): a root that is not within d of a natural frequency is not proven
+LOCATE_RTOL = 1e-8
 #: a cell whose roots do not match its count is scanned again on this many points
 COUNT_CELL_POINTS = 16
 #: ... at most this many times nested (each level shrinks the cell 15 x)
@@ -152,8 +156,9 @@ class FrequencyResult:
             count (:mod:`workbench.mstmm.count`; None where it does not apply).
         complete: True if the roots match that count (their multiplicities add up to it,
             and the count between consecutive roots confirms each one's multiplicity: no
-            root missed, none taken twice); False if they do not (a warning was given);
-            None without the count.
+            root missed, none taken twice), and the count confirms each root within
+            LOCATE_RTOL (1e-8, relative) of where it was found; False if they do not (a
+            warning was given); None without the count.
     """
 
     roots: list[Root]
@@ -398,6 +403,11 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int | None = Non
             cells = np.concatenate([[edges[0][0]], scan[(scan > edges[0][0] + gap) & (scan < edges[1][0] - gap)],
                                     [edges[1][0]]])
             roots, complete = _refine_by_count(counter, cell, roots, cells, xtol)
+        if complete:
+            # the counts above prove how many roots each cell holds, not where they are: an
+            # ill-conditioned det (1e-3 N/m beside 1e3 N m/rad hinges) has sign changes 2 % away
+            # from the natural frequencies, as many as the count (review2: complete=True)
+            complete = _located(counter, [r for r in roots if edges[0][0] <= r.frequency < edges[1][0]])
         if not complete:
             warnings.warn(f"solve_frequencies: the roots found in {f_lo:g}-{f_hi:g} Hz do not match the "
                           f"Wittrick-Williams count of {n_count} natural frequencies there "
@@ -697,6 +707,23 @@ def _count_agrees(counter, roots: list[Root], edges) -> bool:
             return False
         js.update(zip(need, (int(j) for j in jm)))
     return all(js[k + 1] - js[k] == inside[k].multiplicity for k in check)
+
+
+def _located(counter, roots: list[Root], rel: float = LOCATE_RTOL) -> bool:
+    """True if the Wittrick-Williams count confirms each of ``roots`` (sorted, those of the
+    band; not those at 0 Hz, the nullity's) where it is: J(f - d) and J(f + d) [Hz] differ by
+    its multiplicity, d = rel f at most 0.45 of the distance to each neighbouring root; the
+    two points are moved outwards only where J is not decided on them."""
+    f = np.array([r.frequency for r in roots if r.frequency > 0], float)
+    if f.size == 0:
+        return True
+    m = np.array([r.multiplicity for r in roots if r.frequency > 0])
+    gaps = np.diff(f)
+    d = np.minimum(rel * f, 0.45 * np.minimum(np.r_[np.inf, gaps], np.r_[gaps, np.inf]))
+    if np.any(d <= 0):
+        return False
+    _, js = counter.counts_near(np.concatenate([f - d, f + d]), side=np.r_[-np.ones(f.size), np.ones(f.size)])
+    return bool(np.all(js >= 0) and np.all(js[f.size:] - js[:f.size] == m))
 
 
 def _matches(roots: list[Root], want: int) -> bool:
