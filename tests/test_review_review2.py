@@ -199,3 +199,28 @@ def test_complete_means_every_root_is_where_the_count_puts_a_mode(k, proven):
     assert accurate or not res.complete                 # never complete with a root 3e-3 off
     if proven:
         assert res.complete and accurate
+
+
+def test_a_trees_boundaries_cannot_change_under_its_cached_kernel():
+    """ch.end = "clamped" after a solve returned the free-end frequencies (the kernel, count
+    and matrices cached on the tree were kept); now refused, as is an in-place change of the
+    start boundaries. Reference: FE of a chain built clamped."""
+    import copy
+
+    from workbench.mstmm import fe_frequencies
+
+    def build(**kw):
+        return Chain([Hinge((1e5,) * 3, (1e3,) * 3), RigidBodyElement(2.0, np.diag([0.01] * 3), length=0.1),
+                      Hinge((2e5,) * 3, (3e3,) * 3)], **kw)
+
+    ch = build()
+    natural_frequencies(ch, 1.0, 200.0)
+    with pytest.raises(AttributeError, match="new Tree"):
+        ch.end = "clamped"
+    with pytest.raises(TypeError, match="new Tree"):
+        ch.start[next(iter(ch.start))] = "free"
+    ref = fe_frequencies(build(end="clamped"), 1)
+    np.testing.assert_allclose(natural_frequencies(build(end="clamped"), 1.0, 200.0), ref[ref <= 200.0], rtol=1e-9)
+    twin = pickle.loads(pickle.dumps(build(end="clamped")))
+    assert twin.start == dict(build().start) and copy.deepcopy(twin).end == "clamped"
+    np.testing.assert_allclose(natural_frequencies(twin, 1.0, 200.0), ref[ref <= 200.0], rtol=1e-9)

@@ -148,13 +148,14 @@ class Tree:
             raise TopologyError(f"elements {stuck} form a cycle and do not reach the root {self.root!r}")
         self.leaves = [n for n in self.order if (n, 0) not in self.incoming]
         if isinstance(start, str):
-            self.start = {leaf: _boundary(f"start of {leaf!r}", start) for leaf in self.leaves}
+            self.start = _ReadOnlyDict({leaf: _boundary(f"start of {leaf!r}", start) for leaf in self.leaves})
         else:
             for nm in start:
                 if nm not in self.leaves:
                     raise TopologyError(f"start boundary given for {nm!r}, which is not an input boundary; "
                                         f"the input boundaries are: {', '.join(self.leaves)}")
-            self.start = {leaf: _boundary(f"start of {leaf!r}", start.get(leaf, "free")) for leaf in self.leaves}
+            self.start = _ReadOnlyDict({leaf: _boundary(f"start of {leaf!r}", start.get(leaf, "free"))
+                                        for leaf in self.leaves})
         self.n_unknowns = 6 * len(self.leaves)
         pos = {n: i for i, n in enumerate(self.order)}
         for name, el in self.elements.items():
@@ -168,6 +169,18 @@ class Tree:
                 if pos[s] >= pos[name]:
                     raise TopologyError(f"feedback of {name!r}: sensor element {s!r} must come before it "
                                         f"in the transfer order (upstream)")
+        object.__setattr__(self, "_built", True)
+
+    #: what the tree's kernels, counts and matrices (cached on it) are built from
+    _STRUCTURE = frozenset(("elements", "start", "end", "parent", "incoming", "root", "order", "leaves",
+                            "n_unknowns"))
+
+    def __setattr__(self, name: str, value) -> None:
+        if name in self._STRUCTURE and self.__dict__.get("_built"):
+            # review2: ch.end = "clamped" after a solve kept the free-end kernel and count
+            raise AttributeError(f"Tree.{name} cannot be changed after construction (the kernels, counts "
+                                 f"and matrices cached on the tree were built from it): build a new Tree")
+        object.__setattr__(self, name, value)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({len(self.elements)} elements, root={self.root!r}, end={self.end!r})"
@@ -659,6 +672,24 @@ def _point_rows(el: Element, point: Point, omega: np.ndarray) -> np.ndarray:
         return el.transfer_at(omega, x)[:, 0:3, :]
     raise ParameterError(f"point on element {point.element!r}: only rigid bodies and beams have material "
                          f"points, not {type(el).__name__}")
+
+
+class _ReadOnlyDict(dict):
+    """A dict that cannot be changed in place (a tree's input boundaries: review2)."""
+
+    def _refuse(self, *args, **kwargs):
+        raise TypeError("a Tree's start boundaries cannot be changed after construction: build a new Tree")
+
+    __setitem__ = __delitem__ = update = pop = popitem = clear = setdefault = __ior__ = _refuse
+
+    def __reduce__(self):
+        return (type(self), (dict(self),))
+
+    def __copy__(self):
+        return self
+
+    def __deepcopy__(self, memo):
+        return self
 
 
 def _boundary(what: str, bc: str) -> str:
