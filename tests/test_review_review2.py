@@ -224,3 +224,16 @@ def test_a_trees_boundaries_cannot_change_under_its_cached_kernel():
     twin = pickle.loads(pickle.dumps(build(end="clamped")))
     assert twin.start == dict(build().start) and copy.deepcopy(twin).end == "clamped"
     np.testing.assert_allclose(natural_frequencies(twin, 1.0, 200.0), ref[ref <= 200.0], rtol=1e-9)
+
+
+@pytest.mark.parametrize("side", [[1, -1, 0], True, "up", 2])
+def test_counts_near_side_errors_name_the_argument(side):
+    """A side list of the wrong length raised numpy's broadcast error, True was taken as +1."""
+    from workbench.mstmm.count import dynamic_stiffness
+    from workbench.params import ParameterError
+
+    ds = dynamic_stiffness(_hinge_body([0.01, 0.02, 0.015]))
+    with pytest.raises(ParameterError, match="side"):
+        ds.counts_near(np.array([10.0, 20.0]), side=side)
+    _, js = ds.counts_near(np.array([10.0, 40.0]), side=[-1, 1])
+    assert js.tolist() == [int(np.sum(_closed_form([0.01, 0.02, 0.015], 1e3) < f)) for f in (10.0, 40.0)]

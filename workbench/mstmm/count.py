@@ -259,8 +259,13 @@ class DynamicStiffness:
         frequency on the edge, which would then be neither counted nor kept), 0 either way;
         one value or one per point."""
         f = self._check(f_hz).copy()
-        sides = np.broadcast_to(np.asarray(side), f.shape) if np.ndim(side) else np.full(f.shape, side)
-        if not np.all((sides == -1) | (sides == 0) | (sides == 1)):
+        try:
+            sides = np.broadcast_to(np.asarray(side), f.shape) if np.ndim(side) else np.full(f.shape, side)
+        except (TypeError, ValueError):
+            raise ParameterError(f"mode count: side must be -1, 0 or 1, or one of them per frequency "
+                                 f"({f.size}), got {side!r}") from None
+        if isinstance(side, (bool, np.bool_)) or sides.dtype.kind not in "iuf" or not np.all(
+                (sides == -1) | (sides == 0) | (sides == 1)):
             raise ParameterError(f"mode count: side must be -1, 0 or 1, got {side!r}")
         out, _ = self._counts(f)
         for i in np.nonzero(out < 0)[0]:
