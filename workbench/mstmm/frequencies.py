@@ -100,6 +100,10 @@ COUNT_GRID_PER_MODE = 4
 COUNT_GRID_MIN = 16
 #: n_grid=None without the count (active feedback, ``count=False``)
 DEFAULT_GRID = 1000
+#: complete=True also requires that the count confirm every root at this relative distance:
+#: J(f (1 - d)) and J(f (1 + d)) differ by its multiplicity (d at most 0.45 of the gaps to
+#: its neighbours): a root that is not within d of a natural frequency is not proven
+LOCATE_RTOL = 1e-8
 #: a cell whose roots do not match its count is scanned again on this many points
 COUNT_CELL_POINTS = 16
 #: ... at most this many times nested (each level shrinks the cell 15 x)
@@ -152,8 +156,9 @@ class FrequencyResult:
             count (:mod:`workbench.mstmm.count`; None where it does not apply).
         complete: True if the roots match that count (their multiplicities add up to it,
             and the count between consecutive roots confirms each one's multiplicity: no
-            root missed, none taken twice); False if they do not (a warning was given);
-            None without the count.
+            root missed, none taken twice), and the count confirms each root within
+            LOCATE_RTOL (1e-8, relative) of where it was found; False if they do not (a
+            warning was given); None without the count.
     """
 
     roots: list[Root]
@@ -385,14 +390,24 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int | None = Non
             # the cells whose roots differ from their own count, scanned again with every test
             # and search (the lean compiled scan's roots stand where they match)
             def cell(lo: float, hi: float) -> list[Root]:
+                # one point beyond each end, as the band's scan has: a root on an end of the
+                # cell (a double root on f_lo, by a singular-value minimum) is then inside the
+                # scan (review2: it was lost with complete=False); the caller keeps [lo, hi)
                 q = np.linspace(lo, hi, COUNT_CELL_POINTS)
-                found, _, _, more = find(q, float(q[1] - q[0]))
+                h = float(q[1] - q[0])
+                q = np.concatenate([[max(lo - h, 0.5 * lo)], q, [hi + h]])
+                found, _, _, more = find(q, h)
                 return _merge(found + more(lo, hi), xtol, counter)
 
             gap = 1e-3 * step                  # no sliver cells at the count's edges (f_lo (1 - 1e-9) ...)
             cells = np.concatenate([[edges[0][0]], scan[(scan > edges[0][0] + gap) & (scan < edges[1][0] - gap)],
                                     [edges[1][0]]])
             roots, complete = _refine_by_count(counter, cell, roots, cells, xtol)
+        if complete:
+            # the counts above prove how many roots each cell holds, not where they are: an
+            # ill-conditioned det (1e-3 N/m beside 1e3 N m/rad hinges) has sign changes 2 % away
+            # from the natural frequencies, as many as the count (review2: complete=True)
+            complete = _located(counter, [r for r in roots if edges[0][0] <= r.frequency < edges[1][0]])
         if not complete:
             warnings.warn(f"solve_frequencies: the roots found in {f_lo:g}-{f_hi:g} Hz do not match the "
                           f"Wittrick-Williams count of {n_count} natural frequencies there "
@@ -692,6 +707,23 @@ def _count_agrees(counter, roots: list[Root], edges) -> bool:
             return False
         js.update(zip(need, (int(j) for j in jm)))
     return all(js[k + 1] - js[k] == inside[k].multiplicity for k in check)
+
+
+def _located(counter, roots: list[Root], rel: float = LOCATE_RTOL) -> bool:
+    """True if the Wittrick-Williams count confirms each of ``roots`` (sorted, those of the
+    band; not those at 0 Hz, the nullity's) where it is: J(f - d) and J(f + d) [Hz] differ by
+    its multiplicity, d = rel f at most 0.45 of the distance to each neighbouring root; the
+    two points are moved outwards only where J is not decided on them."""
+    f = np.array([r.frequency for r in roots if r.frequency > 0], float)
+    if f.size == 0:
+        return True
+    m = np.array([r.multiplicity for r in roots if r.frequency > 0])
+    gaps = np.diff(f)
+    d = np.minimum(rel * f, 0.45 * np.minimum(np.r_[np.inf, gaps], np.r_[gaps, np.inf]))
+    if np.any(d <= 0):
+        return False
+    _, js = counter.counts_near(np.concatenate([f - d, f + d]), side=np.r_[-np.ones(f.size), np.ones(f.size)])
+    return bool(np.all(js >= 0) and np.all(js[f.size:] - js[:f.size] == m))
 
 
 def _matches(roots: list[Root], want: int) -> bool:
@@ -1664,24 +1696,30 @@ def _merge(roots: list[Root], xtol: float, counter=None) -> list[Root]:
     """The roots sorted, those within 1e3 xtol of each other (relative) taken as one (the same
     root found by two searches: the higher multiplicity stands). With the Wittrick-Williams
     ``counter``, such a cluster gets the multiplicity the count gives across it instead: two
-    distinct modes closer than that tolerance (a split of 1e-11) are not lost."""
+    distinct modes closer than that tolerance (a split of 1e-11) are not lost. The count's
+    window reaches 1e3 xtol beyond the cluster but not past half-way to the neighbouring
+    roots (review2: a root 1.5 tolerances beside a cluster was counted in the cluster's
+    multiplicity and kept as well: 4 modes for 3)."""
     roots = sorted(roots, key=lambda r: r.frequency)
     out: list[Root] = []
-    clusters: list[tuple[int, float, float]] = []
+    ext: list[list[float]] = []                           # each kept root's [lowest, highest] merged
+    merged: set[int] = set()
     for r in roots:
         if out and abs(r.frequency - out[-1].frequency) <= 1e3 * xtol * max(r.frequency, 1.0):
-            if clusters and clusters[-1][0] == len(out) - 1:
-                clusters[-1] = (len(out) - 1, clusters[-1][1], r.frequency)
-            else:
-                clusters.append((len(out) - 1, out[-1].frequency, r.frequency))
+            merged.add(len(out) - 1)
+            ext[-1][1] = r.frequency
             if r.multiplicity > out[-1].multiplicity:
                 out[-1] = r
             continue
         out.append(r)
-    if counter is not None and clusters:
-        for i, a, b in clusters:
+        ext.append([r.frequency, r.frequency])
+    if counter is not None and merged:
+        for i in sorted(merged):
+            a, b = ext[i]
             d = 1e3 * xtol * max(b, 1.0)
-            _, js = counter.counts_near(np.array([max(a - d, 0.0), b + d]))
+            lo = max(a - d, 0.0 if i == 0 else 0.5 * (ext[i - 1][1] + a))
+            hi = b + d if i == len(out) - 1 else min(b + d, 0.5 * (b + ext[i + 1][0]))
+            _, js = counter.counts_near(np.array([lo, hi]))
             if np.all(js >= 0) and js[1] - js[0] > out[i].multiplicity:
                 out[i] = Root(out[i].frequency, int(js[1] - js[0]),
                               f"{out[i].how}; multiplicity from the Wittrick-Williams count")
