@@ -549,17 +549,27 @@ def _solve(system, f_lo, f_hi, **kw):
         return solve_frequencies(system, f_lo, f_hi, **kw)
 
 
-def _check_counted(res, ref: np.ndarray, rtol: float) -> None:
+def _expected_grid(system, res) -> int:
+    """n_grid=None: 4 points per mode + 8 (at least 16), the modes estimated before the scan
+    (DynamicStiffness.estimate) where the lumped part is reduced, else counted."""
+    est = dynamic_stiffness(system).estimate(res.f_lo, res.f_hi)
+    n = res.mode_count if est is None else est
+    return max(F.COUNT_GRID_MIN, F.COUNT_GRID_PER_MODE * n + 8)
+
+
+def _check_counted(res, ref: np.ndarray, rtol: float, system=None) -> None:
     assert res.complete is True and res.mode_count == ref.size
-    assert res.grid.size == max(F.COUNT_GRID_MIN, F.COUNT_GRID_PER_MODE * res.mode_count + 8)
+    if system is not None:
+        assert res.grid.size == _expected_grid(system, res)
     np.testing.assert_allclose(res.frequencies, ref, rtol=rtol, atol=1e-9)
 
 
 def test_solve_with_the_count_cantilever_all_families_analytic():
-    """Clamped-free beam 1-3000 Hz, n_grid=None (4 points per counted mode + 8): complete,
+    """Clamped-free beam 1-3000 Hz, n_grid=None (4 points per estimated mode + 8): complete,
     and the frequencies are the analytic ones (1 + cos cosh = 0, (2k-1) pi c / 2L) to 1e-9."""
-    res = _solve(Chain([_beam()], start="clamped", end="free"), 1.0, 3000.0)
-    _check_counted(res, _analytic_cantilever(3000.0), 1e-9)
+    system = Chain([_beam()], start="clamped", end="free")
+    res = _solve(system, 1.0, 3000.0)
+    _check_counted(res, _analytic_cantilever(3000.0), 1e-9, system)
 
 
 @pytest.mark.parametrize("name, band, rtol", [("free-free beam", (0.0, 2000.0), 2e-3),
@@ -577,7 +587,7 @@ def test_solve_with_the_count_matches_fe(name, band, rtol):
     ref = fe[(fe >= band[0]) & (fe <= band[1])]
     res = _solve(system, *band)
     assert res.mode_count == ref.size and res.complete is True
-    assert res.grid.size == max(F.COUNT_GRID_MIN, F.COUNT_GRID_PER_MODE * res.mode_count + 8)
+    assert res.grid.size == _expected_grid(system, res)
     got = res.frequencies
     rigid = ref < 0.1
     np.testing.assert_allclose(got[rigid], 0.0, atol=1e-2)

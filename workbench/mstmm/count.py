@@ -268,6 +268,11 @@ class DynamicStiffness:
         if isinstance(side, (bool, np.bool_)) or sides.dtype.kind not in "iuf" or not np.all(
                 (sides == -1) | (sides == 0) | (sides == 1)):
             raise ParameterError(f"mode count: side must be -1, 0 or 1, got {side!r}")
+        return self._near(f, sides, rel)
+
+    def _near(self, f: np.ndarray, sides: np.ndarray, rel: float = 1e-10) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`counts_near` on checked arguments (``f`` a float array it may change, ``sides``
+        one per point)."""
         out, _ = self._counts(f)
         for i in np.nonzero(out < 0)[0]:
             dirs = np.array([1.0, -1.0] if sides[i] == 0 else [float(sides[i])])
@@ -323,6 +328,21 @@ class DynamicStiffness:
                 out[i] = j0[k] + neg
         return out, why
 
+    def estimate(self, f_lo: float, f_hi: float) -> int | None:
+        """An estimate of the number of natural frequencies in [f_lo, f_hi) [Hz] without a
+        factorisation (for sizing a scan grid; the count itself is taken after the scan):
+        the beams' clamped counts and the lumped part's modes with the beams' DOFs held
+        (:class:`_Reduced`: J without the Schur complement's share, which adds at most the
+        number of those DOFs). None where the lumped part is not reduced."""
+        red = self._reduced
+        if red is None:
+            return None
+        w = 2 * np.pi * np.array([f_lo, f_hi], float)
+        j = np.searchsorted(red.lam, w * w, side="left")
+        for beam, _ in red.maps:
+            j = j + _beam_values(beam, w)[1]
+        return max(int(j[1] - j[0]), 0)
+
     def count_below(self, f_hz: float) -> int:
         """J at one frequency [Hz] (:meth:`counts_below`)."""
         return int(self.counts_below(float(f_hz))[0])
@@ -356,6 +376,10 @@ class _Reduced:
     def __init__(self, ds: "DynamicStiffness") -> None:
         K, M, n = ds.K, ds.M, ds.n_dof
         b = sorted({int(c) for idx, _ in ds._maps for c in np.unique(idx // n)})
+        if len(b) > max(12, n // 2):
+            # the beams act on most DOFs (a chain of beams): nothing worth reducing, and the
+            # dense beam patterns on b x b would take 16 b^2 numbers per beam
+            raise ValueError("no lumped part worth reducing")
         lumped = np.setdiff1d(np.arange(n), b)
         massless = lumped[~np.any(M[lumped] != 0, axis=1)]
         m = np.setdiff1d(lumped, massless)
@@ -383,13 +407,21 @@ class _Reduced:
         self.Kbb, self.Mbb = Kt[nm:, nm:], Mt[nm:, nm:]
         self.nb = nb
         pos = {g: i for i, g in enumerate(b)}
-        self.maps = []                                   # each beam's entries onto the b x b block (flat)
+        self.maps = []                                   # each beam's 16 patterns on the b x b block (flat)
         for (beam, _), (idx, G) in zip(ds.beams, ds._maps):
             r, c = idx // n, idx % n
-            self.maps.append((beam, np.array([pos[int(i)] * nb + pos[int(j)] for i, j in zip(r, c)]), G))
+            flat = np.array([pos[int(i)] * nb + pos[int(j)] for i, j in zip(r, c)], dtype=int)
+            Gb = np.zeros((G.shape[0], nb * nb))
+            Gb[:, flat] = G
+            self.maps.append((beam, Gb))
 
     def counts(self, f: np.ndarray) -> tuple[np.ndarray, list[str]]:
-        """J at ``f`` [Hz] (-1 where undecided) and the reasons."""
+        """J at ``f`` [Hz] (-1 where undecided) and the reasons.
+
+        S is equilibrated (S_e = R S R, R = diag(1 / sqrt(row max)): the same inertia) and
+        its eigenvalues are decided where they exceed nb times the largest entry of its
+        rounding-error bound eps (|S_bb| + |C - w^2 E| diag(1 / |lam - w^2|) |C - w^2 E|^T),
+        scaled alike (Weyl: no eigenvalue moves by more than the error's 2-norm)."""
         out = np.zeros(f.size, int)
         why: list[str] = []
         pos = np.nonzero(f > 0)[0]
@@ -397,51 +429,48 @@ class _Reduced:
             return out, why
         w = 2 * np.pi * f[pos]
         w2 = w * w
-        nb, N = self.nb, pos.size
-        S = (self.Kbb.ravel()[None] - w2[:, None] * self.Mbb.ravel()[None])
-        j0 = np.zeros(N, int)
-        finite = np.ones(N, bool)
-        for beam, idx, G in self.maps:
+        nb, N, nm = self.nb, pos.size, self.lam.size
+        S = self.Kbb.ravel() - w2[:, None] * self.Mbb.ravel()
+        J = np.searchsorted(self.lam, w2, side="left")             # lam < w^2
+        for beam, Gb in self.maps:
             v, j = _beam_values(beam, w)
-            S[:, idx] += v @ G
-            finite &= np.all(np.isfinite(v), axis=1)
-            j0 += j
+            S += v @ Gb
+            J += j
         S = S.reshape(N, nb, nb)
-        jl = np.searchsorted(self.lam, w2, side="left")            # lam < w^2
+        err = np.abs(S)
         eps = np.finfo(float).eps
-        tol_l = 64 * (self.lam.size + 1) * eps * (np.abs(self.lam).max(initial=0.0) + w2)
-        on_mode = np.zeros(N, bool)
-        if self.lam.size:
-            den = self.lam[None, :] - w2[:, None]                   # (N, nm)
-            on_mode = np.abs(den).min(axis=1) <= tol_l
-            with np.errstate(divide="ignore", invalid="ignore"):
-                F = self.C[None] - w2[:, None, None] * self.E[None]   # (N, nb, nm)
-                T = np.einsum("nik,nk,njk->nij", F, 1.0 / den, F)
-                mag = np.einsum("nik,nk->n", F * F, 1.0 / np.abs(den))
-            S = S - T
-        else:
-            mag = np.zeros(N)
-        if nb:
-            S = 0.5 * (S + np.transpose(S, (0, 2, 1)))
-            with np.errstate(invalid="ignore"):
-                ok = finite & ~on_mode & np.all(np.isfinite(S), axis=(1, 2))
-                ev = np.linalg.eigvalsh(np.where(ok[:, None, None], S, 0.0))
-            scale = np.abs(S).max(axis=(1, 2), where=np.isfinite(S), initial=0.0) + mag
-            small = np.abs(ev).min(axis=1) <= 64 * (nb + self.lam.size) * eps * scale
-            neg = np.count_nonzero(ev < 0, axis=1)
-        else:
-            ok = finite & ~on_mode
-            small = np.zeros(N, bool)
-            neg = np.zeros(N, int)
-        for k, i in enumerate(pos):
-            if not finite[k]:
-                out[i] = -1
-                why.append(f"D(omega) is not finite at {f[i]:.17g} Hz (a clamped-member frequency)")
-            elif not ok[k] or small[k]:
-                out[i] = -1
-                why.append(f"D(omega) is singular to working precision at {f[i]:.17g} Hz (a natural frequency)")
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            if nm:
+                den = self.lam - w2[:, None]                         # (N, nm)
+                near = np.abs(den).min(axis=1) <= 64 * nm * eps * (abs(self.lam[-1]) + w2)
+                F = self.C - w2[:, None, None] * self.E              # (N, nb, nm)
+                Ft = np.transpose(F, (0, 2, 1))
+                Fd = F / den[:, None, :]
+                S = S - Fd @ Ft
+                err += np.abs(Fd) @ np.abs(Ft)
             else:
-                out[i] = j0[k] + int(jl[k]) + int(neg[k])
+                near = np.zeros(N, bool)
+            bad = near | ~np.isfinite(S).all(axis=(1, 2))
+            if bad.any():
+                S[bad] = 0.0
+                err[bad] = 0.0
+            if nb:
+                r = np.abs(S).max(axis=2)
+                r[r == 0] = 1.0
+                sc = r ** -0.5
+                sc2 = sc[:, :, None] * sc[:, None, :]
+                ev = np.linalg.eigvalsh(0.5 * (S + np.transpose(S, (0, 2, 1))) * sc2)
+                small = np.abs(ev).min(axis=1) <= 8 * (nb + nm) * nb * eps * (err * sc2).max(axis=(1, 2))
+                J += np.count_nonzero(ev < 0, axis=1)
+            else:
+                small = np.zeros(N, bool)
+        undecided = bad | small
+        J[undecided] = -1
+        out[pos] = J
+        for k in np.nonzero(undecided)[0]:
+            i = pos[k]
+            why.append(f"D(omega) is singular to working precision or not finite at {f[i]:.17g} Hz (a natural "
+                       f"frequency, or a clamped-member frequency)")
         return out, why
 
 

@@ -291,8 +291,12 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int | None = Non
     t0 = time.perf_counter()
     fp = _fingerprint(system) if isinstance(system, Tree) else None
     counter = _counter(system, count, fp)
-    n_count = edges = None
+    n_count = edges = n_est = None
     if counter is not None:
+        # the band's count is taken after the scan, in one call with the roots' location
+        # checks, where the grid can be sized from an estimate (no factorisation)
+        n_est = counter.estimate(f_lo, f_hi)
+    if counter is not None and n_est is None:
         # the band [f_lo, f_hi] is closed: count just beyond both edges (J counts below),
         # moving an undecided edge outwards only
         pts, js = counter.counts_near(np.array([f_lo * (1 - COUNT_EDGE), f_hi * (1 + COUNT_EDGE)]), side=[-1, 1])
@@ -300,19 +304,12 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int | None = Non
             edges = ((float(pts[0]), int(js[0])), (float(pts[1]), int(js[1])))
             n_count = edges[1][1] - edges[0][1]
         else:
-            _, inner = counter.counts_near(f_lo + (f_hi - f_lo) * np.array([0.2113, 0.5, 0.7887]))
-            if np.all(inner < 0):
-                raise ParameterError(f"solve_frequencies: the system is degenerate: its dynamic stiffness is "
-                                     f"singular at every frequency tried in {f_lo:g}-{f_hi:g} Hz (a massless "
-                                     f"part that no spring holds, e.g. torsion of a beam without polar inertia "
-                                     f"and no torsional support)")
-            if count is True:
-                raise ParameterError(f"count=True: the Wittrick-Williams count is not decided at a band edge "
-                                     f"({f_lo:g} or {f_hi:g} Hz: D(omega) singular to working precision there "
-                                     f"and beside it)")
+            _undecided_edges(counter, f_lo, f_hi, count)
             counter = None
+    grid_given = n_grid is not None
     if n_grid is None:
-        n_grid = DEFAULT_GRID if n_count is None else max(COUNT_GRID_MIN, COUNT_GRID_PER_MODE * n_count + 8)
+        n_modes = n_count if n_count is not None else n_est
+        n_grid = DEFAULT_GRID if n_modes is None else max(COUNT_GRID_MIN, COUNT_GRID_PER_MODE * n_modes + 8)
     need = _scan_bytes(system, int(n_grid))
     if need > GRID_MEMORY_LIMIT:
         per = need / int(n_grid)
@@ -378,10 +375,28 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int | None = Non
     lo_tol, hi_tol = (f_lo * (1 - EDGE_RTOL), f_hi * (1 + EDGE_RTOL)) if edges is None else (edges[0][0],
                                                                                           edges[1][0])
     complete = None
+    located = None                       # the roots whose location the count has confirmed
+    deferred = counter is not None and edges is None
+    if deferred:
+        roots = _merge(roots, xtol, counter)
+        edges, located = _edges_and_location(counter, f_lo, f_hi, roots)
+        if edges is None:
+            _undecided_edges(counter, f_lo, f_hi, count)
+            if not grid_given:
+                # the grid was sized for the count, which is not decided at an edge: the scan
+                # alone, on its own default grid (as where the count does not apply)
+                res = solve_frequencies(system, f_lo, f_hi, None, xtol, method, False)
+                res.seconds = time.perf_counter() - t0          # this call's time, the first scan included
+                return res
+            counter = None
+        else:
+            n_count = edges[1][1] - edges[0][1]
+            lo_tol, hi_tol = edges[0][0], edges[1][0]
     if counter is None:
         roots = roots + searches(f_lo, f_hi)
     else:
-        roots = _merge(roots, xtol, counter)
+        if not deferred:
+            roots = _merge(roots, xtol, counter)
         complete = _count_agrees(counter, roots, edges)
         if not complete and route != "compiled":
             roots = _merge(roots + searches(f_lo, f_hi), xtol, counter)
@@ -403,7 +418,7 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int | None = Non
             cells = np.concatenate([[edges[0][0]], scan[(scan > edges[0][0] + gap) & (scan < edges[1][0] - gap)],
                                     [edges[1][0]]])
             roots, complete = _refine_by_count(counter, cell, roots, cells, xtol)
-        if complete:
+        if complete and located is not roots:
             # the counts above prove how many roots each cell holds, not where they are: an
             # ill-conditioned det (1e-3 N/m beside 1e3 N m/rad hinges) has sign changes 2 % away
             # from the natural frequencies, as many as the count (review2: complete=True)
@@ -707,6 +722,59 @@ def _count_agrees(counter, roots: list[Root], edges) -> bool:
             return False
         js.update(zip(need, (int(j) for j in jm)))
     return all(js[k + 1] - js[k] == inside[k].multiplicity for k in check)
+
+
+def _undecided_edges(counter, f_lo: float, f_hi: float, count) -> None:
+    """The count is not decided at a band edge (nor beside it): ParameterError where the
+    system is degenerate (undecided inside the band too) or the count is required; else the
+    caller goes on without it."""
+    _, inner = counter.counts_near(f_lo + (f_hi - f_lo) * np.array([0.2113, 0.5, 0.7887]))
+    if np.all(inner < 0):
+        raise ParameterError(f"solve_frequencies: the system is degenerate: its dynamic stiffness is "
+                             f"singular at every frequency tried in {f_lo:g}-{f_hi:g} Hz (a massless "
+                             f"part that no spring holds, e.g. torsion of a beam without polar inertia "
+                             f"and no torsional support)")
+    if count is True:
+        raise ParameterError(f"count=True: the Wittrick-Williams count is not decided at a band edge "
+                             f"({f_lo:g} or {f_hi:g} Hz: D(omega) singular to working precision there "
+                             f"and beside it)")
+
+
+def _location_points(roots: list[Root], rel: float = LOCATE_RTOL):
+    """(f, m, points, sides) of :func:`_located`: the roots above 0 Hz, their multiplicities,
+    and the points f - d, f + d (d = rel f, at most 0.45 of the gaps to the neighbours) with
+    the sides they may move to; None if two roots coincide."""
+    f = np.array([r.frequency for r in roots if r.frequency > 0], float)
+    m = np.array([r.multiplicity for r in roots if r.frequency > 0])
+    gaps = np.diff(f)
+    d = np.minimum(rel * f, 0.45 * np.minimum(np.r_[np.inf, gaps], np.r_[gaps, np.inf]))
+    if np.any(d <= 0):
+        return None
+    return f, m, np.concatenate([f - d, f + d]), np.r_[-np.ones(f.size), np.ones(f.size)]
+
+
+def _edges_and_location(counter, f_lo: float, f_hi: float, roots: list[Root]):
+    """The band's count edges ((point, J), (point, J)) as in solve_frequencies and the
+    location check of ``roots`` (:func:`_located`) from one evaluation of the count: (edges or
+    None where undecided, ``roots`` if each root inside the edges is confirmed, else None)."""
+    loc = _location_points(roots)
+    ep = np.array([f_lo * (1 - COUNT_EDGE), f_hi * (1 + COUNT_EDGE)])
+    pts = ep if loc is None or loc[0].size == 0 else np.concatenate([ep, loc[2]])
+    sides = np.r_[-1.0, 1.0] if pts.size == 2 else np.concatenate([[-1.0, 1.0], loc[3]])
+    pts, js = counter._near(pts, sides)
+    if js[0] < 0 or js[1] < 0:
+        return None, None
+    edges = ((float(pts[0]), int(js[0])), (float(pts[1]), int(js[1])))
+    if loc is None:
+        return edges, None
+    f, m = loc[0], loc[1]
+    k = f.size
+    if k == 0:
+        return edges, roots
+    jm, jp = js[2:2 + k], js[2 + k:]
+    inside = (f >= edges[0][0]) & (f < edges[1][0])
+    ok = bool(np.all((jm >= 0) & (jp >= 0) & (jp - jm == m) | ~inside))
+    return edges, roots if ok else None
 
 
 def _located(counter, roots: list[Root], rel: float = LOCATE_RTOL) -> bool:
