@@ -889,3 +889,23 @@ def test_lower_band_edge_on_a_root_is_kept_with_the_count(method):
     res = solve_frequencies(ch, fx, 3 * ref[-1], method=method)
     assert res.mode_count == 6
     np.testing.assert_allclose(res.frequencies, ref, rtol=1e-10)
+
+
+def test_the_reduced_count_equals_the_count_on_the_whole_dynamic_stiffness():
+    """The lumped part reduced once (count._Reduced: static condensation of massless DOFs,
+    modes of the massive ones, Schur complement on the beams' DOFs) against the LDL^T of the
+    whole D (Haynsworth's inertia additivity makes them equal): every decided point agrees,
+    on the SIMU tree, a beam with a tip body and an absorber chain, over a fine frequency set."""
+    from cases.simu_mstmm import build as build_simu
+
+    systems = [build_simu(), _systems()["beam + tip body"], _systems()["beam + absorber"],
+               _three_bodies_with_an_absorber()]
+    for system in systems:
+        ds = dynamic_stiffness(system)
+        assert ds._reduced is not None
+        f = np.linspace(0.3, 2000.0, 3001)
+        a, _ = ds._reduced.counts(f)
+        b, _ = ds._counts_direct(f)
+        both = (a >= 0) & (b >= 0)
+        assert both.mean() > 0.99
+        np.testing.assert_array_equal(a[both], b[both])
