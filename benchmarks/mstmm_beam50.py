@@ -70,10 +70,9 @@ def main() -> None:
     f_b, t_b = time_mstmm(tree, "batched", 3, count=False)
     f_k, t_k = time_mstmm(tree, "compiled", 10, count=False)
     f_d, t_d = time_mstmm(tree, "compiled", 10, n_grid=None)
-    n_d = COUNT_GRID_PER_MODE * N_MODES + 8
     rows = [(f"MSTMM earlier (scalar), {N_GRID} points", t_s, f_s), (f"MSTMM numpy batched, {N_GRID} points", t_b, f_b),
             (f"MSTMM compiled (warm), {N_GRID} points", t_k, f_k),
-            (f"MSTMM default: count + ~{n_d} points (warm)", t_d, f_d)]
+            (f"MSTMM default: count + {COUNT_GRID_PER_MODE} points/mode (warm)", t_d, f_d)]
     n_eq = None
     for n in MESHES:
         f, _ = fe_model(tree, n).frequencies(N_MODES), None
