@@ -639,7 +639,8 @@ def _apply(F: np.ndarray, d: np.ndarray) -> np.ndarray:
     """F @ d for F (N, 12, 12), a constant F broadcast over N taken as one 12x12 matrix."""
     if F.ndim == 3 and F.shape[0] > 1 and F.strides[0] == 0:
         return F[0] @ d
-    return F @ d
+    with np.errstate(invalid="ignore", over="ignore"):         # a pole's inf: NaN, flagged by the callers
+        return F @ d
 
 
 def _rigid_norms(el: RigidBodyElement, port: int) -> tuple[float, float]:

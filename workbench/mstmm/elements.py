@@ -722,8 +722,9 @@ class Absorber(Element):
         w2 = np.atleast_1d(np.asarray(omega, float)) ** 2
         U = np.zeros((w2.size, 12, 12))
         U[:] = np.eye(12)
-        for i, k in enumerate(self.stiffness):
-            U[:, 9 + i, i] = -k * self.mass * w2 / (k - self.mass * w2)
+        with np.errstate(divide="ignore", invalid="ignore"):      # inf on the pole w^2 = k/m: flagged by the callers
+            for i, k in enumerate(self.stiffness):
+                U[:, 9 + i, i] = -k * self.mass * w2 / (k - self.mass * w2)
         return [U]
 
     def mass_displacement(self, omega: float, u: np.ndarray) -> np.ndarray:
