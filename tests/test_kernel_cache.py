@@ -118,3 +118,29 @@ def test_atomic_write_gives_a_new_file_the_usual_mode(tmp_path):
     plain = tmp_path / "plain"
     plain.write_bytes(b"x")
     assert stat.S_IMODE((tmp_path / "lib.so").stat().st_mode) == stat.S_IMODE(plain.stat().st_mode) == 0o666 & ~mask
+
+
+def test_cache_locks_are_new_in_a_forked_child():
+    """A child forked while another thread held the cache lock inherited it held and waited
+    forever on its first kernel (review2): the locks are made anew after a fork."""
+    if not hasattr(os, "fork"):
+        pytest.skip("no fork")
+    import time
+
+    ev._LOCK.acquire()                      # as if another thread were storing a kernel
+    try:
+        pid = os.fork()
+        if pid == 0:
+            got = ev._LOCK.acquire(timeout=2)
+            os._exit(0 if got else 3)
+    finally:
+        ev._LOCK.release()
+    for _ in range(100):
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            assert os.waitstatus_to_exitcode(status) == 0
+            return
+        time.sleep(0.05)
+    os.kill(pid, 9)
+    os.waitpid(pid, 0)
+    pytest.fail("the forked child could not take the cache lock")

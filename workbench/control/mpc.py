@@ -857,11 +857,13 @@ class ShootingMPC:
             cg.generate(d + os.sep)
             so = os.path.join(d, f"{fn.name()}.so")
             cdir = os.path.dirname(ca.__file__)
-            cmd = ["gcc", "-O3", "-march=native", "-fPIC", "-shared", os.path.join(d, cname),
-                   "-I", os.path.join(cdir, "include"), "-o", so]
+            cmd = ["-O3", "-fPIC", "-shared", os.path.join(d, cname), "-I", os.path.join(cdir, "include"), "-o", so]
             if self.fused and self.solver == "daqp":
                 cmd += [os.path.join(cdir, "libdaqpstat.a")]
-            subprocess.run(cmd + ["-lm"], check=True, capture_output=True)
+            try:
+                subprocess.run(["gcc", "-march=native", *cmd, "-lm"], check=True, capture_output=True)
+            except subprocess.CalledProcessError:          # a compiler or CPU without -march=native
+                subprocess.run(["gcc", *cmd, "-lm"], check=True, capture_output=True)
             out = ca.external(fn.name(), so)
             self.codegen_used = True
             return out

@@ -72,6 +72,16 @@ _KEYS: dict[int, tuple[ca.Function, str]] = {}
 _LOCK = threading.Lock()
 
 
+def _after_fork_in_child() -> None:
+    """A child forked while another thread held a cache lock would wait forever on it."""
+    global _LOCK, _UMASK_LOCK, _PROBE_LOCK
+    _LOCK, _UMASK_LOCK, _PROBE_LOCK = threading.Lock(), threading.Lock(), threading.Lock()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_after_fork_in_child)
+
+
 def cache_dir() -> Path:
     """Folder of the compiled-kernel cache (not created here)."""
     env = os.environ.get("WORKBENCH_CACHE_DIR")
