@@ -69,3 +69,19 @@ def test_the_key_of_the_packages_elements_costs_no_walk_over_their_values():
     beam = Beam(1.0, 2e8, 3e5, 1.5e5, 1e5, 10.0, 0.02)
     (name, typ, serial, version), = _fingerprint(Chain([beam]))
     assert typ is Beam and (serial, version) == beam.version
+
+
+def test_a_solved_tree_pickles_and_copies_without_its_caches():
+    """A solved Tree could not be pickled or deep-copied (its cached compiled kernels hold
+    ctypes pointers, review2): it now travels without its caches, and the copy solves to the
+    same frequencies (FE of the same chain as the reference)."""
+    import copy
+    import pickle
+
+    ch = Chain([Hinge((1e5, 2e5, 3e5), (1e3, 2e3, 3e3)), RigidBodyElement(2.0, np.diag([0.01, 0.02, 0.015]))])
+    f = natural_frequencies(ch, 1.0, 150.0)
+    ref = fe_frequencies(ch, 1)
+    np.testing.assert_allclose(f, ref[ref <= 150.0], rtol=1e-9)
+    for other in (pickle.loads(pickle.dumps(ch)), copy.deepcopy(ch)):
+        assert not any(k.startswith("_") and k != "_built" for k in vars(other))
+        np.testing.assert_allclose(natural_frequencies(other, 1.0, 150.0), f, rtol=1e-12)

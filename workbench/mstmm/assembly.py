@@ -182,6 +182,11 @@ class Tree:
                                  f"and matrices cached on the tree were built from it): build a new Tree")
         object.__setattr__(self, name, value)
 
+    def __getstate__(self) -> dict:
+        """Pickle / copy the structure and the elements, not the caches built on them (compiled
+        kernels hold ctypes pointers; a copy builds its own)."""
+        return {k: v for k, v in self.__dict__.items() if not k.startswith("_") or k == "_built"}
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}({len(self.elements)} elements, root={self.root!r}, end={self.end!r})"
 
