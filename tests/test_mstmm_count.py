@@ -909,3 +909,20 @@ def test_the_reduced_count_equals_the_count_on_the_whole_dynamic_stiffness():
         both = (a >= 0) & (b >= 0)
         assert both.mean() > 0.99
         np.testing.assert_array_equal(a[both], b[both])
+
+
+def test_roots_of_an_ill_conditioned_det_are_located_by_the_count():
+    """0.1 N/m hinges beside 1e3 N m/rad: det U_bar's sign changes lie up to 3e-3 from the
+    natural frequencies (review2). Where the count does not confirm a root within 1e-8, it
+    is found again by bisection on J: complete, and the FE frequencies of the lumped chain
+    (exact) to 1e-11."""
+    els = []
+    for _ in range(3):
+        els += [Hinge((0.1,) * 3, (1e3, 2e3, 3e3)), RigidBodyElement(2.0, np.diag([0.01] * 3), length=0.1)]
+    ch = Chain(els)
+    ref = fe_model(ch, 1).frequencies()
+    want = ref[(ref >= 52.0) & (ref <= 120.0)]
+    res = _solve(ch, 52.0, 120.0)
+    assert res.complete is True and res.mode_count == want.size
+    assert any(r.how.startswith("Wittrick-Williams bisection") for r in res.roots)
+    np.testing.assert_allclose(res.frequencies, want, rtol=1e-11)

@@ -423,6 +423,10 @@ def solve_frequencies(system, f_lo: float, f_hi: float, n_grid: int | None = Non
             # ill-conditioned det (1e-3 N/m beside 1e3 N m/rad hinges) has sign changes 2 % away
             # from the natural frequencies, as many as the count (review2: complete=True)
             complete = _located(counter, [r for r in roots if edges[0][0] <= r.frequency < edges[1][0]])
+            if not complete:
+                # the count agrees, the det's roots are not where the count puts the modes:
+                # locate those by bisection on the count itself
+                roots, complete = _relocate_by_count(counter, roots, edges)
         if not complete:
             warnings.warn(f"solve_frequencies: the roots found in {f_lo:g}-{f_hi:g} Hz do not match the "
                           f"Wittrick-Williams count of {n_count} natural frequencies there "
@@ -738,6 +742,58 @@ def _undecided_edges(counter, f_lo: float, f_hi: float, count) -> None:
         raise ParameterError(f"count=True: the Wittrick-Williams count is not decided at a band edge "
                              f"({f_lo:g} or {f_hi:g} Hz: D(omega) singular to working precision there "
                              f"and beside it)")
+
+
+#: a root located by bisection on the count is within this relative width
+RELOCATE_RTOL = 1e-12
+
+
+def _relocate_by_count(counter, roots: list[Root], edges) -> tuple[list[Root], bool]:
+    """Roots whose location the count does not confirm (:func:`_located`), found again by
+    bisection on the Wittrick-Williams count: between the midpoints to its neighbours J rises
+    by the root's multiplicity (the counts agree); for a simple root the interval is halved
+    until it is RELOCATE_RTOL wide (or the count is undecided closer to the mode), keeping
+    the half where J rises; the root is proven where the interval is within LOCATE_RTOL.
+    The count is exact where
+    det U_bar is ill-conditioned (stiffness ratios of 1e4 and more between the elements),
+    whose sign changes can lie 1e-3 away from the natural frequencies. Returns (roots, every
+    root of the band confirmed or relocated)."""
+    (a, ja), (b, jb) = edges
+    inside = [r for r in roots if a <= r.frequency < b and r.frequency > 0]
+    if not inside:
+        return roots, True
+    rest = [r for r in roots if r not in inside]
+    f = np.array([r.frequency for r in inside])
+    sep = np.concatenate([[a], 0.5 * (f[:-1] + f[1:]), [b]])
+    if sep.size > 2:
+        pts, js = counter._near(sep[1:-1].copy(), np.zeros(sep.size - 2))
+        if np.any(js < 0):
+            return roots, False
+        sep[1:-1] = pts
+        J = np.concatenate([[ja], js, [jb]])
+    else:
+        J = np.array([ja, jb])
+    out, ok = [], True
+    for i, r in enumerate(inside):
+        lo, hi, jlo = float(sep[i]), float(sep[i + 1]), int(J[i])
+        if _located(counter, [r]):
+            out.append(r)
+            continue
+        if r.multiplicity != 1 or J[i + 1] - jlo != 1:
+            out.append(r)
+            ok = False
+            continue
+        for _ in range(200):
+            if hi - lo <= RELOCATE_RTOL * hi:
+                break
+            (m,), (jm,) = counter._near(np.array([0.5 * (lo + hi)]), np.zeros(1))
+            if jm < 0 or not lo < m < hi:
+                break                   # the count is undecided this close to the mode: located as far
+            lo, hi = (lo, m) if jm > jlo else (m, hi)
+        ok = ok and bool(hi - lo <= 2 * LOCATE_RTOL * hi)      # within the certificate's tolerance
+        out.append(Root(float(0.5 * (lo + hi)), 1, f"Wittrick-Williams bisection (det U_bar had a root at {r.frequency:.9g} "
+                                             f"Hz: ill-conditioned there)"))
+    return sorted(rest + out, key=lambda x: x.frequency), ok
 
 
 def _location_points(roots: list[Root], rel: float = LOCATE_RTOL):
