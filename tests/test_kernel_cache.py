@@ -125,22 +125,7 @@ def test_cache_locks_are_new_in_a_forked_child():
     forever on its first kernel (review2): the locks are made anew after a fork."""
     if not hasattr(os, "fork"):
         pytest.skip("no fork")
-    import time
+    from _fork import forked_exit_code
 
-    ev._LOCK.acquire()                      # as if another thread were storing a kernel
-    try:
-        pid = os.fork()
-        if pid == 0:
-            got = ev._LOCK.acquire(timeout=2)
-            os._exit(0 if got else 3)
-    finally:
-        ev._LOCK.release()
-    for _ in range(100):
-        done, status = os.waitpid(pid, os.WNOHANG)
-        if done:
-            assert os.waitstatus_to_exitcode(status) == 0
-            return
-        time.sleep(0.05)
-    os.kill(pid, 9)
-    os.waitpid(pid, 0)
-    pytest.fail("the forked child could not take the cache lock")
+    code = forked_exit_code(lambda: ev._LOCK.acquire(timeout=2), [ev._LOCK])   # held by "another thread"
+    assert code == 0, "the forked child could not take the cache lock" if code is None else code

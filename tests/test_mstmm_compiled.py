@@ -170,30 +170,13 @@ def test_a_child_forked_while_a_kernel_is_busy_does_not_deadlock():
     """A fork while another thread is inside a kernel call (its lock held) gave the child a
     lock that no one releases: its first solve waited forever (MSTMM review). The kernels'
     locks are made anew in the child (os.register_at_fork)."""
-    import time
+    from _fork import forked_exit_code
 
     tree = Chain([Beam(1.0, 2e8, 3e5, 1.5e5, 1e5, 10.0, 0.02)], start="clamped", end="free")
     ref = solve_frequencies(tree, 1.0, 500.0).frequencies
-    kernels = list(K._KERNELS)
-    for k in kernels:
-        k._locks[0].acquire()                       # as if another thread were in a call
-    try:
-        pid = os.fork()
-        if pid == 0:                                # the child: solve, report by exit code
-            ok = np.allclose(solve_frequencies(tree, 1.0, 500.0).frequencies, ref, rtol=1e-12)
-            os._exit(0 if ok else 3)
-    finally:
-        for k in kernels:
-            k._locks[0].release()
-    for _ in range(300):
-        done, status = os.waitpid(pid, os.WNOHANG)
-        if done:
-            assert os.waitstatus_to_exitcode(status) == 0
-            return
-        time.sleep(0.05)
-    os.kill(pid, 9)
-    os.waitpid(pid, 0)
-    pytest.fail("the forked child deadlocked on a kernel lock")
+    code = forked_exit_code(lambda: np.allclose(solve_frequencies(tree, 1.0, 500.0).frequencies, ref, rtol=1e-12),
+                            [k._locks[0] for k in K._KERNELS])        # as if another thread were in a call
+    assert code == 0, "the forked child deadlocked on a kernel lock" if code is None else code
 
 
 def test_brent_in_c_returns_log_det_at_each_root_as_the_kernel_evaluates_it():
