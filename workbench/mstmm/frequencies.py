@@ -764,19 +764,21 @@ def _relocate_by_count(counter, roots: list[Root], edges) -> tuple[list[Root], b
         return roots, True
     rest = [r for r in roots if r not in inside]
     f = np.array([r.frequency for r in inside])
+    m = np.array([r.multiplicity for r in inside])
     sep = np.concatenate([[a], 0.5 * (f[:-1] + f[1:]), [b]])
-    if sep.size > 2:
-        pts, js = counter._near(sep[1:-1].copy(), np.zeros(sep.size - 2))
-        if np.any(js < 0):
-            return roots, False
-        sep[1:-1] = pts
-        J = np.concatenate([[ja], js, [jb]])
-    else:
-        J = np.array([ja, jb])
+    # one evaluation: J at the separators, and each root's own location check (f -+ rel f)
+    k, d = sep.size - 2, LOCATE_RTOL * f
+    pts, js = counter._near(np.concatenate([sep[1:-1], f - d, f + d]),
+                            np.concatenate([np.zeros(k), -np.ones(f.size), np.ones(f.size)]))
+    if np.any(js[:k] < 0):
+        return roots, False
+    sep[1:-1] = pts[:k]
+    J = np.concatenate([[ja], js[:k], [jb]])
+    here = _confirmed((f, m), js[k:])
     out, ok = [], True
     for i, r in enumerate(inside):
         lo, hi, jlo = float(sep[i]), float(sep[i + 1]), int(J[i])
-        if _located(counter, [r]):
+        if here[i]:
             out.append(r)
             continue
         if r.multiplicity != 1 or J[i + 1] - jlo != 1:
@@ -827,9 +829,8 @@ def _edges_and_location(counter, f_lo: float, f_hi: float, roots: list[Root]):
     k = f.size
     if k == 0:
         return edges, roots
-    jm, jp = js[2:2 + k], js[2 + k:]
     inside = (f >= edges[0][0]) & (f < edges[1][0])
-    ok = bool(np.all((jm >= 0) & (jp >= 0) & (jp - jm == m) | ~inside))
+    ok = bool(np.all(_confirmed(loc, js[2:]) | ~inside))
     return edges, roots if ok else None
 
 
@@ -838,16 +839,21 @@ def _located(counter, roots: list[Root], rel: float = LOCATE_RTOL) -> bool:
     band; not those at 0 Hz, the nullity's) where it is: J(f - d) and J(f + d) [Hz] differ by
     its multiplicity, d = rel f at most 0.45 of the distance to each neighbouring root; the
     two points are moved outwards only where J is not decided on them."""
-    f = np.array([r.frequency for r in roots if r.frequency > 0], float)
-    if f.size == 0:
-        return True
-    m = np.array([r.multiplicity for r in roots if r.frequency > 0])
-    gaps = np.diff(f)
-    d = np.minimum(rel * f, 0.45 * np.minimum(np.r_[np.inf, gaps], np.r_[gaps, np.inf]))
-    if np.any(d <= 0):
+    loc = _location_points(roots, rel)
+    if loc is None:
         return False
-    _, js = counter.counts_near(np.concatenate([f - d, f + d]), side=np.r_[-np.ones(f.size), np.ones(f.size)])
-    return bool(np.all(js >= 0) and np.all(js[f.size:] - js[:f.size] == m))
+    if loc[0].size == 0:
+        return True
+    _, js = counter._near(loc[2], loc[3])
+    return bool(np.all(_confirmed(loc, js)))
+
+
+def _confirmed(loc, js: np.ndarray) -> np.ndarray:
+    """Per root of ``loc`` (:func:`_location_points`): the counts ``js`` at its points f - d
+    (first half) and f + d (second half) are decided and differ by its multiplicity."""
+    k = loc[0].size
+    jm, jp = js[:k], js[k:2 * k]
+    return (jm >= 0) & (jp >= 0) & (jp - jm == loc[1])
 
 
 def _matches(roots: list[Root], want: int) -> bool:
