@@ -6,7 +6,6 @@ import warnings
 
 import numpy as np
 import pytest
-from scipy import optimize
 
 import workbench.mstmm.kernel as K
 from cases.simu_mstmm import build as build_simu
@@ -18,7 +17,7 @@ from workbench.params import ParameterError
 
 pytestmark = pytest.mark.skipif(not K.kernel_available(), reason="no C compiler for the MSTMM kernel")
 
-L, EA, EIY, EIZ, GJ, M, RJ = 1.0, 2e8, 3e5, 1.5e5, 1e5, 10.0, 0.02
+from _cantilever import EA, EIY, EIZ, GJ, RJ, L, M, analytic_cantilever  # noqa: F401
 
 
 @pytest.mark.parametrize("which", ["simu", "beam_tree", "absorber_chain"])
@@ -64,29 +63,18 @@ def test_beam_tree_first_50_modes_compiled_equals_batched():
     np.testing.assert_allclose(rc.frequencies, rb.frequencies, rtol=1e-11)
 
 
-def _cantilever(f_hi, EIy, EIz):
-    g = lambda z: 1 + np.cos(z) * np.cosh(z)
-    zs = [optimize.brentq(g, (k - 0.5) * np.pi - 0.6, (k - 0.5) * np.pi + 0.6, xtol=1e-15) for k in range(1, 7)]
-    out = [z ** 2 / L ** 2 * np.sqrt(EI / M) / (2 * np.pi) for EI in (EIy, EIz) for z in zs]
-    for k in range(1, 8):
-        out.append((2 * k - 1) * np.pi / (2 * L) * np.sqrt(EA / M) / (2 * np.pi))
-        out.append((2 * k - 1) * np.pi / (2 * L) * np.sqrt(GJ / RJ) / (2 * np.pi))
-    out = np.sort(out)
-    return out[out <= f_hi]
-
-
 def test_repeated_and_close_modes():
     """Double roots (EIy = EIz: no sign change, multiplicity 2 from the order of the zero),
     a pair 1e-5 apart (far below the grid step) and a triple root (order 3: the singular
     values decide), against closed forms."""
     sym = Chain([Beam(L, EA, EIY, EIY, GJ, M, RJ)])
     res = solve_frequencies(sym, 1.0, 1000.0, method="compiled")
-    np.testing.assert_allclose(res.frequencies, _cantilever(1000.0, EIY, EIY), rtol=1e-6)
+    np.testing.assert_allclose(res.frequencies, analytic_cantilever(1000.0, EIY, EIY), rtol=1e-6)
     doubles = [r for r in res.roots if r.multiplicity == 2]
     assert len(doubles) == 2 and all(r.how == "singular-value minimum" for r in doubles)
     close = Chain([Beam(L, EA, EIY * (1 + 2e-5), EIY, GJ, M, RJ)])
     f = natural_frequencies(close, 1.0, 1000.0, n_grid=300, method="compiled")
-    np.testing.assert_allclose(f, _cantilever(1000.0, EIY * (1 + 2e-5), EIY), rtol=1e-7)
+    np.testing.assert_allclose(f, analytic_cantilever(1000.0, EIY * (1 + 2e-5), EIY), rtol=1e-7)
     body = RigidBodyElement(2.0, np.diag([0.01, 0.02, 0.015]))
     h = Hinge((1e5, 2e5, 3e5), (1e3, 2e3, 3e3))
     f = natural_frequencies(Chain([h, body]), 1.0, 100.0, method="compiled")

@@ -24,7 +24,7 @@ from workbench.mstmm import (Absorber, Beam, Chain, Feedback, Hinge, Point, Rigi
 from workbench.mstmm.count import (DynamicStiffness, beam_dynamic_stiffness, clamped_beam_count,
                                    dynamic_stiffness, mode_count, unsupported)
 
-L, EA, EIY, EIZ, GJ, M, RJ = 1.0, 2e8, 3e5, 1.5e5, 1e5, 10.0, 0.02
+from _cantilever import EA, EIY, EIZ, GJ, RJ, L, M, analytic_cantilever, cantilever_roots  # noqa: F401
 TWO_PI = 2 * np.pi
 
 
@@ -99,25 +99,6 @@ def _gap_edges(f: np.ndarray, rel_gap: float = 0.03) -> np.ndarray:
     f = np.sort(f[f > 1.0])                  # not the rigid modes' rounding noise near 0
     gaps = (f[1:] - f[:-1]) > rel_gap * f[1:]
     return 0.5 * (f[:-1] + f[1:])[gaps]
-
-
-def _cantilever_roots(n: int) -> np.ndarray:
-    """Roots of 1 + cos x cosh x = 0 (clamped-free bending), by brentq."""
-    g = lambda b: 1 + np.cos(b) * np.cosh(b)          # noqa: E731
-    return np.array([optimize.brentq(g, (k - 0.5) * np.pi - 0.6, (k - 0.5) * np.pi + 0.6, xtol=1e-15)
-                     for k in range(1, n + 1)])
-
-
-def _analytic_cantilever(f_hi: float, EIy: float = EIY, EIz: float = EIZ, rj: float = RJ,
-                         gj: float = GJ) -> np.ndarray:
-    """Clamped-free beam L: bending b^2 sqrt(EI/m)/L^2 (both planes), rods (2k-1) pi/(2L) c [Hz]."""
-    out = [b ** 2 / L ** 2 * math.sqrt(EI / M) / TWO_PI for EI in (EIy, EIz) for b in _cantilever_roots(8)]
-    for k in range(1, 10):
-        out.append((2 * k - 1) * np.pi / (2 * L) * math.sqrt(EA / M) / TWO_PI)
-        if rj > 0:
-            out.append((2 * k - 1) * np.pi / (2 * L) * math.sqrt(gj / rj) / TWO_PI)
-    out = np.sort(out)
-    return out[out <= f_hi]
 
 
 def _beam(**kw) -> Beam:
@@ -317,7 +298,7 @@ def test_mode_count_of_a_cantilever_matches_the_analytic_frequencies(rj):
     analytic frequencies (1 + cos cosh = 0 in both planes, (2k-1) pi c / 2L of both rods;
     no torsion modes without polar inertia) below them."""
     system = Chain([_beam(polar_inertia_per_length=rj)], start="clamped", end="free")
-    ref = _analytic_cantilever(4000.0, rj=rj)
+    ref = analytic_cantilever(4000.0, rj=rj)
     f = np.linspace(1.0, 3000.0, 300)
     f = f[np.min(np.abs(f[:, None] - ref[None, :]), axis=1) > 1e-6 * f]
     np.testing.assert_array_equal(dynamic_stiffness(system).counts_below(f), np.searchsorted(ref, f))
@@ -330,7 +311,7 @@ def test_count_is_continuous_across_a_clamped_member_frequency():
     torsional pi c / L; GJ = 1.3e5 so that no clamped frequency is a cantilever one)."""
     gj = 1.3e5
     system = Chain([_beam(GJ=gj)], start="clamped", end="free")
-    ref = _analytic_cantilever(4000.0, gj=gj)
+    ref = analytic_cantilever(4000.0, gj=gj)
     w_cc = [_w_of_lambda(x, EI, M, L) for EI in (EIY, EIZ) for x in _clamped_bending_roots(8.0)]
     w_cc += [math.pi * math.sqrt(EA / M) / L, math.pi * math.sqrt(gj / RJ) / L]
     f_cc = np.array([w for w in w_cc if w / TWO_PI < 4000.0]) / TWO_PI
@@ -569,7 +550,7 @@ def test_solve_with_the_count_cantilever_all_families_analytic():
     and the frequencies are the analytic ones (1 + cos cosh = 0, (2k-1) pi c / 2L) to 1e-9."""
     system = Chain([_beam()], start="clamped", end="free")
     res = _solve(system, 1.0, 3000.0)
-    _check_counted(res, _analytic_cantilever(3000.0), 1e-9, system)
+    _check_counted(res, analytic_cantilever(3000.0), 1e-9, system)
 
 
 @pytest.mark.parametrize("name, band, rtol", [("free-free beam", (0.0, 2000.0), 2e-3),
@@ -645,7 +626,7 @@ def test_solve_symmetric_beam_double_roots_and_a_pair_1e_6_apart():
     each pair splits by 1e-6 (relative): both found, complete, against the analytic cantilever."""
     for EIy in (EIZ, EIZ * (1 + 2e-6)):
         res = _solve(Chain([_beam(EIy=EIy)]), 1.0, 2000.0)
-        ref = _analytic_cantilever(2000.0, EIy, EIZ)
+        ref = analytic_cantilever(2000.0, EIy, EIZ)
         _check_counted(res, ref, 1e-10)
         if EIy == EIZ:
             assert sum(r.multiplicity == 2 for r in res.roots) == 3
@@ -707,14 +688,14 @@ def test_explicit_n_grid_keeps_its_size_and_the_count_still_checks():
     """n_grid given: the grid has that size; the count still checks (complete, analytic)."""
     res = _solve(Chain([_beam()]), 1.0, 2000.0, n_grid=25)
     assert res.grid.size == 25 and res.complete is True
-    np.testing.assert_allclose(res.frequencies, _analytic_cantilever(2000.0), rtol=1e-9)
+    np.testing.assert_allclose(res.frequencies, analytic_cantilever(2000.0), rtol=1e-9)
 
 
 def test_count_true_and_batched_route_agree_with_the_analytic_frequencies():
     """count=True on a supported system, on the numpy (batched) route too."""
     res = _solve(Chain([_beam()]), 1.0, 2000.0, count=True, method="batched")
     assert res.method == "batched"
-    _check_counted(res, _analytic_cantilever(2000.0), 1e-9)
+    _check_counted(res, analytic_cantilever(2000.0), 1e-9)
 
 
 def test_count_false_gives_no_count():
@@ -722,7 +703,7 @@ def test_count_false_gives_no_count():
     still the analytic frequencies."""
     res = _solve(Chain([_beam()]), 1.0, 2000.0, count=False)
     assert res.mode_count is None and res.complete is None and res.grid.size == F.DEFAULT_GRID
-    np.testing.assert_allclose(res.frequencies, _analytic_cantilever(2000.0), rtol=1e-9)
+    np.testing.assert_allclose(res.frequencies, analytic_cantilever(2000.0), rtol=1e-9)
 
 
 def test_a_counter_claiming_one_more_mode_gives_complete_false_and_a_warning(monkeypatch):
@@ -737,7 +718,7 @@ def test_a_counter_claiming_one_more_mode_gives_complete_false_and_a_warning(mon
         return np.where((out >= 0) & (f > 250.0), out + 1, out), why
 
     monkeypatch.setattr(DynamicStiffness, "_counts", lying)
-    ref = _analytic_cantilever(2000.0)
+    ref = analytic_cantilever(2000.0)
     with pytest.warns(RuntimeWarning, match="do not match the Wittrick-Williams count"):
         res = solve_frequencies(Chain([_beam()]), 1.0, 2000.0)
     assert res.complete is False and res.mode_count == ref.size + 1

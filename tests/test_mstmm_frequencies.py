@@ -8,34 +8,15 @@ from workbench.params import ParameterError
 from workbench.mstmm import (Absorber, BandError, Beam, Chain, Hinge, RigidBodyElement, fe_frequencies,
                              natural_frequencies, solve_frequencies)
 
-L, EA, EIY, EIZ, GJ, M, RJ = 1.0, 2e8, 3e5, 1.5e5, 1e5, 10.0, 0.02
-
-
-def _cantilever_roots(n):
-    """Roots of 1 + cos(bL) cosh(bL) = 0 (solved here, not tabulated)."""
-    f = lambda b: 1 + np.cos(b) * np.cosh(b)
-    return np.array([optimize.brentq(f, (k - 0.5) * np.pi - 0.6, (k - 0.5) * np.pi + 0.6, xtol=1e-15)
-                     for k in range(1, n + 1)])
-
-
-def _analytic_cantilever(f_hi, EIy=EIY, EIz=EIZ):
-    out = []
-    for EI in (EIy, EIz):
-        for b in _cantilever_roots(6):
-            out.append(b ** 2 / L ** 2 * np.sqrt(EI / M) / (2 * np.pi))
-    for k in range(1, 8):
-        out.append((2 * k - 1) * np.pi / (2 * L) * np.sqrt(EA / M) / (2 * np.pi))
-        out.append((2 * k - 1) * np.pi / (2 * L) * np.sqrt(GJ / RJ) / (2 * np.pi))
-    out = np.sort(out)
-    return out[out <= f_hi]
+from _cantilever import EA, EIY, EIZ, GJ, RJ, L, M, analytic_cantilever, cantilever_roots  # noqa: F401
 
 
 def test_cantilever_beam_all_families_to_1e_6():
     """Bending in both planes (EIy != EIz), tension and torsion of a clamped-free beam."""
-    np.testing.assert_allclose(_cantilever_roots(3), [1.8751, 4.6941, 7.8548], atol=1e-4)
+    np.testing.assert_allclose(cantilever_roots(3), [1.8751, 4.6941, 7.8548], atol=1e-4)
     beam = Beam(L, EA, EIY, EIZ, GJ, M, RJ)
     f = natural_frequencies(Chain([beam], start="clamped", end="free"), 1.0, 2500.0)
-    ref = _analytic_cantilever(2500.0)
+    ref = analytic_cantilever(2500.0)
     assert len(f) == len(ref) == 10
     np.testing.assert_allclose(f, ref, rtol=1e-6)
 
@@ -43,7 +24,7 @@ def test_cantilever_beam_all_families_to_1e_6():
 def test_double_root_of_a_symmetric_beam_is_listed_twice():
     beam = Beam(L, EA, EIY, EIY, GJ, M, RJ)
     res = solve_frequencies(Chain([beam]), 1.0, 1000.0)
-    ref = _analytic_cantilever(1000.0, EIY, EIY)
+    ref = analytic_cantilever(1000.0, EIY, EIY)
     np.testing.assert_allclose(res.frequencies, ref, rtol=1e-6)
     doubles = [r for r in res.roots if r.multiplicity == 2]
     assert len(doubles) == 2 and all(r.how == "singular-value minimum" for r in doubles)
@@ -53,7 +34,7 @@ def test_close_pair_closer_than_the_grid_is_separated():
     """EIy/EIz = 1 + 2e-5 splits each bending pair by 1e-5, far below the grid step."""
     beam = Beam(L, EA, EIY * (1 + 2e-5), EIY, GJ, M, RJ)
     f = natural_frequencies(Chain([beam]), 1.0, 1000.0, n_grid=300)
-    ref = _analytic_cantilever(1000.0, EIY * (1 + 2e-5), EIY)
+    ref = analytic_cantilever(1000.0, EIY * (1 + 2e-5), EIY)
     np.testing.assert_allclose(f, ref, rtol=1e-7)
 
 
@@ -99,7 +80,7 @@ def test_no_overflow_far_beyond_cosh_range():
     assert np.max(np.abs(A)) <= 1.0 + 1e-12 and np.max(logscale) > 700   # would be > 1e304
     # frequencies still come out in an ordinary band of the long beam
     f = natural_frequencies(c, 0.5, 10.0)
-    b = _cantilever_roots(2)
+    b = cantilever_roots(2)
     ref = b ** 2 / 100.0 * np.sqrt(EIY / M) / (2 * np.pi)
     np.testing.assert_allclose(f, np.repeat(ref[ref < 10.0], 2), rtol=1e-6)
 
@@ -127,9 +108,9 @@ def test_bad_band(lo, hi, msg):
 def test_root_exactly_on_a_band_edge_is_kept():
     """The band is closed: a root at f_lo or f_hi (here the first bending mode, x-y plane, from
     1 + cos cosh = 0) is listed, not lost to the bracket ending on it."""
-    f1 = _cantilever_roots(1)[0] ** 2 / L ** 2 * np.sqrt(EIZ / M) / (2 * np.pi)   # lowest mode
+    f1 = cantilever_roots(1)[0] ** 2 / L ** 2 * np.sqrt(EIZ / M) / (2 * np.pi)   # lowest mode
     beam = Beam(L, EA, EIY, EIZ, GJ, M, RJ)
-    ref = _analytic_cantilever(500.0)
+    ref = analytic_cantilever(500.0)
     up = natural_frequencies(Chain([beam]), f1, 500.0)
     np.testing.assert_allclose(up, ref[ref >= f1 * (1 - 1e-12)], rtol=1e-6)
     assert abs(up[0] / f1 - 1) < 1e-9
@@ -295,7 +276,7 @@ def test_batched_route_keeps_the_analytic_accuracy_of_nineteen_cantilever_modes(
     beam = Beam(L, 1e12, EIY, EIZ, 1e12, M, 1e-9)           # axial and torsion far above the band
     f_hi = 21000.0
     ref = np.sort([b ** 2 / L ** 2 * np.sqrt(EI / M) / (2 * np.pi)
-                   for EI in (EIY, EIZ) for b in _cantilever_roots(12)])
+                   for EI in (EIY, EIZ) for b in cantilever_roots(12)])
     ref = ref[ref <= f_hi]
     assert ref.size == 19
     fb = solve_frequencies(Chain([beam]), 1.0, f_hi, n_grid=600).frequencies
