@@ -116,7 +116,7 @@ def test_g1_run_says_which_section_does_not_apply_and_exits_0(tmp_path, monkeypa
         raise SectionNotApplicable("the law (25) has no explicit form at g = 1")
 
     monkeypatch.setattr(saturation, "study", refuse)
-    assert cli.main(["run", "dynamic_absorber", "--set", "g=1", "--out", str(tmp_path)]) == 0
+    assert cli.main(["run", "dynamic_absorber", "--quick", "--set", "g=1", "--out", str(tmp_path)]) == 0
     s = json.loads((tmp_path / "dynamic_absorber" / "summary.json").read_text())
     assert s["sections_not_applicable"] == {"saturation": "the law (25) has no explicit form at g = 1"}
     assert s["card"]["saturated_mpc"] == "not run at these parameters: the law (25) has no explicit form at g = 1"

@@ -108,15 +108,37 @@ def test_bad_input_raises(kw, word):
         case.build(**kw)
 
 
-def test_claims_follow_the_parameters(tmp_path):
-    """Softer z-mounts change the passive frequencies and the robust margins (with less stiffness to
-    cancel, rotational channels at 8 Hz survive the box too); the eq. (17) claim is the largest real
-    part, checked here by eigenvalues."""
+#: softer z-mounts: the parameter change of the written report the tests below read
+SOFTER = dict(Cz_1=1.0e5, Cz_2=1.1e5, Cz_3=0.9e5, Cz_4=1.05e5)
+
+
+@pytest.fixture(scope="module")
+def softer_run(tmp_path_factory):
+    """The case quick under softer z-mounts through analyse_case, its report written once (the
+    claims and the eq. (12) table are read from the same report)."""
     from workbench.report import Report
     from workbench.report.sections import analyse_case
 
-    softer = dict(Cz_1=1.0e5, Cz_2=1.1e5, Cz_3=0.9e5, Cz_4=1.05e5)
-    analysis = analyse_case(case, quick=True, overrides=softer)   # the case with its sections
+    out = tmp_path_factory.mktemp("servo_softer")
+    analysis = analyse_case(case, quick=True, overrides=SOFTER)   # the case with its sections
+    rep = Report("t", out)
+    analysis.report(rep)
+    rep.claims(analysis.claims())
+    rep.write()
+    return analysis, out
+
+
+@pytest.fixture(scope="module")
+def quick_nominal():
+    return case.analyse(quick=True)
+
+
+def test_claims_follow_the_parameters(softer_run, mdl):
+    """Softer z-mounts change the passive frequencies and the robust margins (with less stiffness to
+    cancel, rotational channels at 8 Hz survive the box too); the eq. (17) claim is the largest real
+    part, checked here by eigenvalues."""
+    analysis, out = softer_run
+    softer = SOFTER
     r = analysis.results
     s = analysis.summary()
     assert s["char16_matches"] is True
@@ -124,7 +146,7 @@ def test_claims_follow_the_parameters(tmp_path):
     for k, v in s["k2_min_robust"].items():
         assert 0 < v < s["k2_nominal"][k]
     # the same 8 Hz rotational gains at the nominal mounts: some corner is unstable (eigenvalues)
-    nominal = case.build()
+    nominal = mdl
     slow = {g1: 2 * 0.7 * 2 * np.pi * 8.0 * I for (g1, _, _, _), I in zip(case.GAINS[3:], (5.2, 8.0, 10.0))}
     slow |= {g2: (2 * np.pi * 8.0) ** 2 * I for (_, _, g2, _), I in zip(case.GAINS[3:], (5.2, 8.0, 10.0))}
     assert any(nominal.spectral_abscissa(**corner, **slow) >= 0 for corner in rob.corners())
@@ -136,11 +158,7 @@ def test_claims_follow_the_parameters(tmp_path):
     M, K = mount_matrices(body, mounts).M, mount_matrices(body, mounts).K
     ref = np.sort(np.sqrt(np.linalg.eigvals(np.linalg.solve(M, K)).real)) / (2 * np.pi)
     np.testing.assert_allclose(r.passive_hz, ref, rtol=1e-9)
-    rep = Report("t", tmp_path)
-    analysis.report(rep)
-    rep.claims(analysis.claims())
-    rep.write()
-    assert (tmp_path / "robust_maps.png").exists() and "Seed claims" in (tmp_path / "report.md").read_text()
+    assert (out / "robust_maps.png").exists() and "Seed claims" in (out / "report.md").read_text()
     # the card: four statements computed from these results (the mounts changed, the gains did not)
     card = s["card"]
     assert list(card) == ["hurwitz_determinants", "k1_region", "gain_region", "saturated_mpc"]
@@ -153,7 +171,7 @@ def test_claims_follow_the_parameters(tmp_path):
     assert f"{sat['mpc_steps']} MPC steps, {sat['failed_steps']} failed" in card["saturated_mpc"]
 
 
-def test_eq12_printed_against_derived_element_by_element():
+def test_eq12_printed_against_derived_element_by_element(quick_nominal):
     """The printed eq. (12) evaluated at the case's body and mounts differs from the energy's matrices in
     exactly the entries the report's table explains; its rows 1-3 (printed right) equal the derived
     ones, a check of the encoding of the printed formulas; the claim counts the entries so found."""
@@ -165,7 +183,7 @@ def test_eq12_printed_against_derived_element_by_element():
     differing = case.eq12_differences(body, mounts)
     explained = [row[0] for row in case.printed_eq12_differences() if row[0] != "all"]
     assert differing == explained
-    r = case.analyse(quick=True)
+    r = quick_nominal
     c = {c.id: c for c in case.claims(r)}
     assert c["eq12_K"].workbench == len(differing) == 11 and c["eq12_K"].verdict == "disagree"
     assert c["eq8_degree"].workbench == 12 and c["eq8_degree"].verdict == "agree"
@@ -174,18 +192,14 @@ def test_eq12_printed_against_derived_element_by_element():
     assert np.all(a > 0) and a.size == 13
 
 
-def test_eq12_table_of_the_written_report_is_typeset(tmp_path):
-    """The eq. (12) table of report.html: every term a MathML formula, no LaTeX command left in
-    the text outside the formulas; the Markdown keeps the terms as $...$ formulas."""
+def test_eq12_table_of_the_written_report_is_typeset(softer_run):
+    """The eq. (12) table of report.html (the report written under softer z-mounts): every term a
+    MathML formula, no LaTeX command left in the text outside the formulas; the Markdown keeps the
+    terms as $...$ formulas."""
     import re
 
-    from workbench.report import Report
-    from workbench.report.sections import SectionBlocks
-
-    rep = Report("t", tmp_path)
-    case.report(case.analyse(quick=True), rep, SectionBlocks({}))
-    rep.write()
-    html = (tmp_path / "report.html").read_text(encoding="utf-8")
+    _, out = softer_run
+    html = (out / "report.html").read_text(encoding="utf-8")
     (table,) = [t for t in re.findall(r"<table>.*?</table>", html, re.S) if "printed eq. (12) differs" in t]
     rows = re.findall(r"<tr>(.*?)</tr>", table.split("<tbody>", 1)[1], re.S)
     assert len(rows) >= 3
@@ -198,5 +212,5 @@ def test_eq12_table_of_the_written_report_is_typeset(tmp_path):
         cells = re.findall(r"<td>(.*?)</td>", row, re.S)
         if cells[0] != "all":                       # a printed or derived term in each of these rows
             assert "<math" in cells[1] + cells[2], cells
-    md = (tmp_path / "report.md").read_text(encoding="utf-8")
+    md = (out / "report.md").read_text(encoding="utf-8")
     assert r"$-\sum_i C_{y,i} z_i$" in md
