@@ -269,12 +269,13 @@ def analyse(quick: bool = False, **overrides: float) -> Results:
 
     maps, agreement = {}, {}
     rng = np.random.default_rng(1)
+    a3_fn = mdl.function(a3, ["k1", "k2", "dm"], g=1.0)
     for dmv in MAP_DM:
         maps[dmv] = stability_map(mdl, ("k1", *K1_RANGE, 241), ("k2", *K2_RANGE, 201), g=1.0, dm=dmv)
         K1, K2 = rng.uniform(*K1_RANGE, 400), rng.uniform(*K2_RANGE, 400)
         eig = np.array([pencil_unstable(mdl, k1=a, k2=b, g=1.0, dm=dmv) == 0 for a, b in zip(K1, K2)])
         paper = paper_conditions(K1, K2, dmv, vals["C1"])
-        ours = np.array([_hurwitz_ok(a3, mdl, a, b, dmv) for a, b in zip(K1, K2)])
+        ours = np.array([_hurwitz_ok(a3_fn, a, b, dmv) for a, b in zip(K1, K2)])
         agreement[dmv] = dict(paper=float(np.mean(paper == eig)), ours=float(np.mean(ours == eig)),
                               false_stable=int(np.sum(paper & ~eig)), false_unstable=int(np.sum(~paper & eig)))
     crit = {dmv: critical_values(mdl, "k1", *K1_CRITICAL_RANGE, g=1.0, dm=dmv) for dmv in CRITICAL_DM}
@@ -422,8 +423,8 @@ def _tuning_text(v: dict) -> str:
             + ("are his tuning." if tuned else "are not his tuning for these masses."))
 
 
-def _hurwitz_ok(a3: ca.SX, mdl: Model, k1: float, k2: float, dm: float) -> bool:
-    f = mdl.function(a3, ["k1", "k2", "dm"], g=1.0)
+def _hurwitz_ok(f: ca.Function, k1: float, k2: float, dm: float) -> bool:
+    """Hurwitz conditions of the cubic (limit) polynomial; ``f(k1, k2, dm)`` its coefficients at g = 1."""
     a = np.array(f(k1, k2, dm), dtype=float).ravel()
     a = a * np.sign(a[0])
     return bool(np.all(a > 0) and a[1] * a[2] - a[0] * a[3] > 0)
