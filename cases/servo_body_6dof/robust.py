@@ -106,7 +106,7 @@ def corners(delta: float = DELTA) -> list[dict]:
 
 
 def robust_plane(mdl: Model, i: int, n: int = 61, samples: int = 0, delta: float = DELTA,
-                 seed: int = 0) -> RobustPlane:
+                 seed: int = 0, n_boundaries: int = 3) -> RobustPlane:
     """Stable sets in the (k_i1, k_i2) plane for the nominal plant and every corner of the box.
 
     Stability at every corner of the +-delta box is a necessary condition; ``samples`` random
@@ -126,6 +126,9 @@ def robust_plane(mdl: Model, i: int, n: int = 61, samples: int = 0, delta: float
         Relative half-width of the mismatch box of every factor.
     seed : int, optional
         Seed of the interior plants.
+    n_boundaries : int, optional
+        How many of the corners that cut the nominal region most get their exact boundaries
+        traced (for the plot).
 
     Returns
     -------
@@ -156,7 +159,7 @@ def robust_plane(mdl: Model, i: int, n: int = 61, samples: int = 0, delta: float
     active = [(cs[j], P0[1 + j], Q[1 + j]) for c, j in cut[:4] if c > 0]
     k2min = max(_k2_min_on_line(P0[1 + j], Q[1 + j], k1n) for j in range(len(cs)))
     box = ((g1, k1[0], k1[-1]), (g2, k2[0], k2[-1]))
-    curves = [(corner, stability_boundary(mdl, *box, **corner)) for corner, _, _ in active[:3]]
+    curves = [(corner, stability_boundary(mdl, *box, **corner)) for corner, _, _ in active[:n_boundaries]]
     return RobustPlane(i=i, k1=k1, k2=k2, nominal_stable=nominal, robust_stable=robust, sample_violations=viol,
                        active=active, k2_min_robust=k2min, k1n=k1n, k2n=k2n, boundaries=curves)
 
@@ -584,7 +587,10 @@ def study(results, needs: dict, *, quick: bool = False, overrides: dict | None =
     needs : dict
         Unused (this section needs no other section).
     quick : bool, optional
-        Coarser corner planes (31 points instead of 61) and two gain tiles instead of nine.
+        Coarser corner planes (31 points instead of 61, the exact boundaries of the one corner
+        that cuts most instead of three), two gain tiles instead of nine and a budget of 10
+        boxes instead of 25 per trial of the radius bisection (a trial box not decided within
+        it counts as not proven).
     overrides : dict, optional
         The case's parameter overrides (the model already carries them).
     wc_slow : float, optional
@@ -610,10 +616,10 @@ def study(results, needs: dict, *, quick: bool = False, overrides: dict | None =
     body, mounts = nominal_body(**{k: v for k, v in vals.items() if k in ("m", "Ix", "Iy", "Iz", "Ixy", "Ixz", "Iyz")
                                    or k.split("_")[0] in ("x", "y", "z", "Cx", "Cy", "Cz", "bx", "by", "bz")})
     K44 = float(mount_matrices(body, mounts).K[3, 3])
-    planes = [robust_plane(mdl, i, n=31 if quick else 61) for i in range(1, 7)]
+    planes = [robust_plane(mdl, i, n=31 if quick else 61, n_boundaries=1 if quick else 3) for i in range(1, 7)]
     proof = robust_stability(mdl, factor_box(), max_boxes=2000, tol=1e-2)
     rtol = 0.5
-    radius = stability_radius(mdl, FACTORS, r_max=0.4, tol=rtol, max_boxes=25)
+    radius = stability_radius(mdl, FACTORS, r_max=0.4, tol=rtol, max_boxes=10 if quick else 25)
     rmr = None
     if radius.counterexample is not None:
         rmr = float(np.max(np.linalg.eigvals(mdl.numeric(**radius.counterexample)[0]).real))
