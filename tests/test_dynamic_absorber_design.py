@@ -21,8 +21,13 @@ def _receptance(m, C1, mG, CG, bG, w):
 
 
 @pytest.fixture(scope="module")
-def nominal():
-    return sec.study(case.analyse(), {}, quick=True)
+def analysis():
+    return case.analyse()
+
+
+@pytest.fixture(scope="module")
+def nominal(analysis):
+    return sec.study(analysis, {}, quick=True)
 
 
 def test_h2_optimum_matches_warburton(nominal):
@@ -70,7 +75,7 @@ def test_claims_agree_and_servo_claim_flips(nominal):
     assert c.workbench == pytest.approx(grid, rel=1e-6)
 
 
-def test_failed_solve_is_reported(monkeypatch):
+def test_failed_solve_is_reported(monkeypatch, analysis):
     # a stalled solve is polished to the optimum now: the failure is made by hand
     def failing(*args, **kwargs):
         res = optimize(*args, **kwargs)
@@ -78,7 +83,7 @@ def test_failed_solve_is_reported(monkeypatch):
                                    status="Maximum_Iterations_Exceeded (made to fail)")
 
     monkeypatch.setattr(sec, "optimize", failing)
-    res = sec.study(case.analyse(), {}, quick=True)
+    res = sec.study(analysis, {}, quick=True)
     assert not res.h2.success and "Maximum_Iterations" in res.h2.status
     s = res.summary()["design_absorber"]["h2"]
     assert s["success"] is False and s["objective_m_per_N"] is None

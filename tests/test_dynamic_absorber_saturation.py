@@ -128,7 +128,10 @@ def test_study_summary_and_claims(study):
 
 def test_at_g_1_the_study_runs_without_the_clipped_law(case, tmp_path):
     """The paper's own law (g = 1) has no explicit force to clip: the passive absorber and the MPC
-    are computed, the clipped law's entries are None and the report says why."""
+    are computed, the clipped law's entries are None and the report's text says why (laid out
+    without saving its figures: only the words are read)."""
+    from _stale import TextReport
+
     r = case[0]
     st = S.study(types.SimpleNamespace(model=r.model, values={**r.values, "g": 1.0}), {}, quick=True)
     s = st.summary()["mpc"]
@@ -137,7 +140,7 @@ def test_at_g_1_the_study_runs_without_the_clipped_law(case, tmp_path):
     ids = {c.id: c for c in st.claims()}
     assert ids["mpc_rms_le_clipped"].comparison == "reading" and "g = 1" in ids["mpc_rms_le_clipped"].reading
 
-    rep = Report("t", tmp_path)
+    rep = TextReport("t", tmp_path)
     st.report(rep)
     md = rep.markdown()
     assert "Not computed at g = 1" in md and "rms C1 ξ, clipped_linear" not in md and "rms C1 ξ, mpc" in md
