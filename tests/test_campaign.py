@@ -365,6 +365,32 @@ def test_distributions_moments_and_sobol_balance():
     assert np.array_equal(unit_samples(100, 3, seed=11), u[:100])             # prefix of the same sequence
 
 
+@pytest.mark.parametrize("sampler", ["sobol", "lhs", "random"])
+def test_any_rows_are_the_rows_of_the_whole_draw(sampler):
+    """A worker draws only its batch's rows: scipy's own whole sequence (random_base2 for
+    Sobol) gives the same points, in any order of the rows, with gaps (a resumed campaign)."""
+    import pickle
+
+    from scipy.stats import qmc
+
+    from workbench.campaign.sampling import SampleRule, unit_samples
+
+    n, d = 1000, 4
+    whole = unit_samples(n, d, seed=5, sampler=sampler)
+    if sampler == "sobol":
+        assert np.array_equal(whole, qmc.Sobol(d, scramble=True, seed=5).random_base2(10)[:n])
+    rng = np.random.default_rng(0)
+    for rows in (np.arange(0, 1), np.arange(0, 37), np.arange(999, 1000), np.arange(300, 700),
+                 np.concatenate([np.arange(500, 520), np.arange(100, 130)]), rng.permutation(n)[:90]):
+        assert np.array_equal(unit_samples(n, d, seed=5, sampler=sampler, rows=rows), whole[rows])
+    camp = Campaign(lambda a, b: {"y": a + b}, {"a": uniform(rel=0.1), "b": normal(rel_sigma=0.02)}, samples=n,
+                    seed=5, sampler=sampler, params={"a": 2.0, "b": -3.0})
+    rule = pickle.loads(pickle.dumps(camp.rule))     # as a worker receives it
+    rows = np.concatenate([np.arange(640, 700), np.arange(10, 20)])
+    assert np.array_equal(rule.values(rows), camp.values()[rows])
+    assert camp.values().shape == (n, 2) and np.array_equal(rule.values(), camp.values())
+
+
 # ---------------------------------------------------------------- chunked maps
 def _divided_model() -> Model:
     """x' = -(k2 / k1) x: the polynomial s + k2 / k1 is infinite at k1 = 0 (no verdict there)."""

@@ -375,7 +375,7 @@ class CampaignResult:
             data[c] = np.concatenate([column(f, c) for f in frames])[order] if frames else np.zeros(0)
         codes = np.concatenate([error_codes(f) for f in frames])[order] if frames else np.zeros(0, dtype=np.int64)
         data["error"] = pd.array(texts, dtype="string").take(codes)
-        return cls(pd.DataFrame(data), parameters, outputs, meta, stats)
+        return cls(pd.DataFrame(data, copy=False), parameters, outputs, meta, stats)   # fresh arrays: no copy
 
     @classmethod
     def read(cls, out) -> "CampaignResult":

@@ -3,9 +3,12 @@ cluster (or serially), each finished batch written at once as a Parquet part, re
 
 Batch sizes, from measured costs. Serially: pilot batches in this process, doubling until
 one takes :data:`_PILOT_SECONDS` (they are real samples, kept), then batches of about half
-a second each. On a cluster the client computes nothing: the evaluator is sent to every
-worker once (``scatter(broadcast=True)``: the compiled functions travel once per worker,
-not with each task), and every task is pinned to a worker (loosely: a lost worker's tasks
+a second each. On a cluster the client computes nothing: the evaluator and the
+:class:`~workbench.campaign.sampling.SampleRule` are sent to every worker once
+(``scatter(broadcast=True)``: the compiled functions travel once per worker, not with each
+task), a task carries sample indices only (the worker draws their values: of the Sobol
+sequence only its batch's rows; the client draws its own copy, for the table, once the
+workers are busy), and every task is pinned to a worker (loosely: a lost worker's tasks
 run elsewhere), two queued on each from the start: a probe (the same doubling, on the
 worker), which measures the time per sample there, and a second probe that takes about
 twice :data:`_PILOT_SECONDS` of work in one batch sized from that measurement, so that no
@@ -44,7 +47,7 @@ from .evaluators import BatchResult, FunctionEvaluator, model_evaluator, parse_m
 from .folder import CampaignFolder
 from .interrupts import counting_interrupts, interrupt_count, interrupted_since, is_interrupt
 from .result import CampaignResult, condition_mask, load_parts
-from .sampling import SAMPLERS, unit_samples
+from .sampling import SAMPLERS, SampleRule
 from .targets import target_label
 
 __all__ = ["Campaign", "OVERHEAD_TARGET", "load_parts", "progress_bar"]
@@ -141,6 +144,8 @@ class Campaign:
         self.nominal = {n: self.fixed.get(n, known[n].value) for n in self.names}
         bound = {n: known[n].with_value(self.nominal[n]) for n in self.names}
         self.tolerances = {n: d.bind(bound[n]) for n, d in tolerances.items()}
+        self.rule = SampleRule(samples, seed, sampler, tuple(self.names),
+                               tuple(self.tolerances[n] for n in self.names), tuple(self.nominal[n] for n in self.names))
         self._evaluator = None
 
     # ------------------------------------------------------------------ samples
@@ -152,9 +157,7 @@ class Campaign:
         numpy.ndarray
             Shape (samples, len(tolerances)); row i is sample i, whatever the batching.
         """
-        u = unit_samples(self.samples, len(self.names), self.seed, self.sampler)
-        return np.column_stack([self.tolerances[n].values(u[:, c], self.nominal[n])
-                                for c, n in enumerate(self.names)]) if self.names else u
+        return self.rule.values()
 
     def evaluator(self):
         """The picklable evaluator sent to the workers (built once).
@@ -271,7 +274,6 @@ class Campaign:
             if interrupted_since(sigints):
                 raise KeyboardInterrupt
 
-        values = self.values()
         done_parts = folder.load() if folder is not None else []
         checkpoint()
         pending = [condition] if condition is not None else []   # the condition, until it is checked
@@ -303,8 +305,9 @@ class Campaign:
             checkpoint()
 
         try:
-            pos = 0
+            pos, values = 0, None
             if client is None and todo.size:    # serial, or a cluster only if the pilot leaves work
+                values = self.values()
                 pos, t_sample = self._pilot(ev, todo, values, batch_size, finish, stats)
                 if serial and pos < todo.size:
                     B = batch_size or int(min(math.ceil(_SERIAL_PART_SECONDS / max(t_sample, 1e-9)), _MAX_BATCH))
@@ -319,7 +322,7 @@ class Campaign:
                     client, owned = local_client(workers)
                     own[:0] = owned
                     stats["cluster_start_s"] = time.perf_counter() - t
-                _Scheduler(client, ev, todo[pos:], values, batch_size, finish, stats).run()
+                _Scheduler(client, ev, self.rule, todo[pos:], values, batch_size, finish, stats).run()
         finally:
             bar.close()
             for o in own:
@@ -360,8 +363,9 @@ class _Scheduler:
     ones sized so that the workers are predicted to finish together; each finished one
     handed to ``finish``."""
 
-    def __init__(self, client, ev, todo, values, batch_size, finish, stats) -> None:
-        self.client, self.ev, self.values, self.fixed_size = client, ev, values, batch_size
+    def __init__(self, client, ev, rule, todo, values, batch_size, finish, stats) -> None:
+        self.client, self.ev, self.rule, self.fixed_size = client, ev, rule, batch_size
+        self.values = values     # the client's copy (for the table), drawn once the workers are busy
         self.finish, self.stats = finish, stats
         self.pool = [todo]
         self.left = int(todo.size)
@@ -380,7 +384,7 @@ class _Scheduler:
 
         stats = self.stats
         stats["workers"] = self.nw
-        self.ev_f = self.client.scatter(self.ev, broadcast=True, hash=False)
+        self.ev_f, self.rule_f = self.client.scatter([self.ev, self.rule], broadcast=True, hash=False)
         self.ac = as_completed()
         self.started: dict = {}
         if self.fixed_size is None:
@@ -391,6 +395,8 @@ class _Scheduler:
                         self._submit(w, _probe, self._take(cap), seconds)
         for w in self.addresses:
             self._top_up(w)
+        if self.values is None:
+            self.values = self.rule.values()
         for fut in self.ac:
             res = fut.result()
             t_back = time.perf_counter()
@@ -474,7 +480,7 @@ class _Scheduler:
         t = self.t_worker.get(w) or (float(np.median(self.times)) if self.times else 0.0)
         work = float(idx.size * t) if fn is _run_batch else float(args[0])
         where = {} if w is None else {"workers": [w], "allow_other_workers": True}
-        fut = self.client.submit(fn, self.ev_f, idx, self.values[idx], *args, pure=False, **where)
+        fut = self.client.submit(fn, self.ev_f, self.rule_f, idx, *args, pure=False, **where)
         self.started[fut.key] = ("probe" if fn is _probe else "batch", time.perf_counter(), idx, w, work)
         self.queued.setdefault(w, []).append(work)
         self.ac.add(fut)
@@ -544,17 +550,19 @@ def _check_condition(pending: list, df, names) -> None:
     pending.clear()
 
 
-def _run_batch(ev, indices, values) -> BatchResult:
-    """On a worker: the batch's result without the sampled values (the client has them)."""
-    return ev.run(indices, values).drop_values()
+def _run_batch(ev, rule, indices) -> BatchResult:
+    """On a worker: the batch's result (its values drawn there by ``rule``), without the
+    sampled values (the client has them)."""
+    return ev.run(indices, rule.values(indices)).drop_values()
 
 
-def _probe(ev, indices, values, seconds: float):
+def _probe(ev, rule, indices, seconds: float):
     """On a worker: about ``seconds`` of work from ``indices``. The first probe an evaluator
     runs on a worker doubles batches from the evaluator's first size until one (after a
     warm-up batch) takes ``seconds``, and leaves the time per sample it measured on the
     evaluator there; a later probe takes that many seconds' worth in one batch.
     Returns (the joined result, time per sample [s] of the last batch, samples used)."""
+    values = rule.values(indices)
     known = getattr(ev, _MEASURED, None)
     if known:
         n = int(min(max(math.ceil(seconds / known), 1), indices.size))
