@@ -155,9 +155,11 @@ def test_kill_then_resume(client, tmp_path):
     assert len(t) == 800 and t["sample"].is_unique and (t["sample"] == np.arange(800)).all()
     parts = pd.concat(load_parts(out / "parts"))
     assert parts["sample"].is_unique and len(parts) == 800
-    fresh = Campaign(slow, {"a": uniform(rel=0.2), "b": uniform(rel=0.2)}, samples=800, seed=5,
-                     params={"a": 1.0, "b": 2.0}).run(client=client, batch_size=100)
-    pd.testing.assert_frame_equal(t, fresh.table)
+    ab = camp.values()                                   # every sample once, as an uninterrupted run gives it
+    np.testing.assert_array_equal(t[["a", "b"]].to_numpy(), ab)
+    np.testing.assert_array_equal(t["y"].to_numpy(), ab[:, 0] * ab[:, 1])
+    np.testing.assert_array_equal(t["z"].to_numpy(), ab[:, 0] - ab[:, 1])
+    assert (t["error"] == "").all()
     # a different campaign in the same folder is refused
     other = Campaign(slow, {"a": uniform(rel=0.2), "b": uniform(rel=0.2)}, samples=800, seed=6,
                      params={"a": 1.0, "b": 2.0})

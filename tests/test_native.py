@@ -357,9 +357,13 @@ import casadi as ca, numpy as np
 from workbench.symbolic import evaluate as ev
 from workbench.mstmm import Beam, Chain, solve_frequencies
 from _cantilever import EA, EIY, EIZ, GJ, RJ, L, M
-if len(sys.argv) > 1:                        # a common start: both writers compile at once
-    import time
-    time.sleep(max(0.0, float(sys.argv[1]) - time.time()))
+if len(sys.argv) > 1:                        # a common start: both writers past their imports compile at once
+    import os, pathlib, time
+    gate = pathlib.Path(sys.argv[1])
+    (gate / f"ready-{os.getpid()}").touch()
+    t_end = time.time() + 120.0
+    while len(list(gate.glob("ready-*"))) < int(sys.argv[2]) and time.time() < t_end:
+        time.sleep(0.005)
 x, y = ca.SX.sym("x"), ca.SX.sym("y")
 f = ca.Function("damage_probe", [x, y], [x * x + 3 * y])
 xs, ys = np.linspace(-1.0, 1.0, 64), np.linspace(0.0, 2.0, 16)
@@ -411,18 +415,19 @@ def written_cache(tmp_path_factory):
     return root
 
 
-@pytest.mark.parametrize("damage", ["truncated", "corrupted", "no record"])
-def test_a_damaged_cache_is_repaired_by_the_next_process(written_cache, tmp_path, damage):
+def test_a_damaged_cache_is_repaired_by_the_next_process(written_cache, tmp_path):
     """A truncated kernel in the cache killed every process that loaded it (SIGBUS) until the
-    cache was deleted. Each kernel (grid, map, MSTMM) damaged: a fresh process warns once per
-    file, gets the right numbers (numpy, the closed-form cantilever), and leaves the cache
-    repaired (every library matches its record again)."""
+    cache was deleted. Each kernel (grid, map, MSTMM) damaged in another way (truncated,
+    code bytes changed at the same length, its record gone; one toolchain loads them all):
+    a fresh process warns once per file, gets the right numbers (numpy, the closed-form
+    cantilever), and leaves the cache repaired (every library matches its record again)."""
     import shutil
 
     root = tmp_path / "cache"
     shutil.copytree(written_cache, root)
     libs = sorted((root / "kernels").glob("*.so"))
-    for so in libs:
+    assert len(libs) == 3
+    for so, damage in zip(libs, ("truncated", "corrupted", "no record")):
         data = so.read_bytes()
         if damage == "truncated":
             so.write_bytes(data[: len(data) // 3])
@@ -439,8 +444,9 @@ def test_a_damaged_cache_is_repaired_by_the_next_process(written_cache, tmp_path
 
 def test_two_processes_compiling_the_same_kernels_at_once_both_succeed(tmp_path):
     root = tmp_path / "cache"
-    start = f"{time.time() + 4.0}"                       # both past their imports, then compile together
-    procs = [_child(root, start), _child(root, start)]
+    gate = tmp_path / "gate"                             # both past their imports, then compile together
+    gate.mkdir()
+    procs = [_child(root, str(gate), "2"), _child(root, str(gate), "2")]
     for p in procs:
         res, err = _finish(p)
         _check_numbers(res)

@@ -124,3 +124,36 @@ def test_a_root_refined_from_a_wide_cell_to_rounding():
     w = int_mul([1, -R], [1, -6 * R, 9 * R * R + 7378])
     (r,) = positive_roots(w)
     assert r.value == pytest.approx(R, rel=1e-15) and r.lo <= R <= r.hi
+
+
+def test_the_positive_root_bound_holds_against_60_digit_roots():
+    """The local-max bound 2^k of the bisection's first interval lies above every positive
+    root (mpmath's 60-digit roots), on polynomials with huge negative roots, clustered
+    positive ones and complex pairs; None only where there is no positive root."""
+    import random
+
+    import mpmath
+
+    from workbench.symbolic.real_roots import _positive_bound_exponent
+
+    rng = random.Random(3)
+    for trial in range(50):
+        w = [rng.choice([1, -2, 3])]
+        for _ in range(rng.randint(1, 6)):
+            kind = rng.randrange(3)
+            if kind == 0:                                         # a real root, possibly huge
+                b = rng.randint(-10 ** 6, 10 ** 6) * 3 ** rng.randint(0, 60)
+                w = int_mul(w, [rng.choice([1, 7, 3 ** rng.randint(1, 80)]), b or 1])
+            elif kind == 1:                                       # a complex pair
+                w = int_mul(w, [1, rng.randint(-100, 100), rng.randint(2500, 10 ** 8)])
+            else:                                                 # a positive root near 1
+                w = int_mul(w, [64, -(64 + rng.randint(1, 70))])
+        k = _positive_bound_exponent(w)
+        with mpmath.workdps(60):
+            roots = mpmath.polyroots([mpmath.mpf(c) for c in w], maxsteps=400, extraprec=400)
+        pos = [r.real for r in roots if abs(r.imag) <= 1e-40 * (1 + abs(r)) and r.real > 0]
+        if k is None:
+            assert not pos, w
+        else:
+            assert all(x < mpmath.mpf(2) ** k for x in pos), (w, k)
+            assert len(positive_roots(w)) == len({mpmath.nstr(x, 12) for x in pos})

@@ -407,8 +407,9 @@ def descartes_cells(w: list[int]) -> tuple[int, list[tuple[int, int, bool]]]:
     Descartes' rule of signs bounds the roots in (0, 1) of p by the sign variations of
     (1 + x)^n p(1 / (1 + x)); on bisected intervals it reaches 0 or 1, which are exact counts
     for a squarefree p (Collins & Akritas, SYMSAC 1976). The interval (0, B), B = 2^k above
-    every root's modulus (Fujiwara's bound), is mapped to (0, 1) first; everything is
-    integer arithmetic (additions and shifts).
+    every positive root (the local-max bound on the positive roots, :func:`_positive_bound_exponent`,
+    so that a large negative or complex root does not add levels of bisection), is mapped to
+    (0, 1) first; everything is integer arithmetic (additions and shifts).
 
     Parameters
     ----------
@@ -428,7 +429,9 @@ def descartes_cells(w: list[int]) -> tuple[int, list[tuple[int, int, bool]]]:
     n = len(w) - 1
     if n < 1:
         return 0, []
-    k = _fujiwara_exponent(w)                          # every root's modulus < B = 2^k
+    k = _positive_bound_exponent(w)                    # every positive root < B = 2^k
+    if k is None:
+        return 0, []
     if k >= 0:
         c = [w[n - j] << (k * j) for j in range(n + 1)]        # ascending coefficients of w(B x)
     else:
@@ -488,18 +491,34 @@ def _refine_cell(w: list[int], k: int, j: int, d: int, exact: bool) -> tuple[flo
     return 0.5 * (lo + hi), math.nextafter(lo, -math.inf), math.nextafter(hi, math.inf), sh
 
 
-def _fujiwara_exponent(w: list[int]) -> int:
-    """k with every root's modulus < 2^k: Fujiwara's bound 2 max_i |a_i / a_0|^(1/i) (the last
-    term halved), each ratio bounded by powers of two from the bit lengths (integer only)."""
-    n = len(w) - 1
-    b0 = abs(w[0]).bit_length()
+def _positive_bound_exponent(w: list[int]) -> int | None:
+    """k with every positive root < 2^k, or None when there is none (no sign variation).
+
+    The local-max bound (Akritas, Strzebonski & Vigklas, Nonlinear Anal. Model. Control 13,
+    2008): with a_0 > 0, each negative a_i is paired with the positive a_j (j < i) that gives
+    the least (2^t_j |a_i| / a_j)^(1/(i - j)), t_j = 1, 2, ... counting the uses of a_j. For x
+    above every paired value each negative term is below its share a_j x^(n-j) / 2^t_j of a
+    positive one (the shares of one a_j sum to less than it), so p(x) > 0. Each ratio is
+    bounded by a power of two from the bit lengths (|a_i| / a_j < 2^(bits_i - bits_j + 1)),
+    which keeps the bound valid; one level more is kept. A large negative or complex root
+    (a huge coefficient) then adds no levels of bisection."""
+    sign = 1 if w[0] > 0 else -1
+    bits = [abs(c).bit_length() for c in w]
+    uses = [0] * len(w)
     e = None
-    for i in range(1, n + 1):
-        if w[i]:
-            top = abs(w[i]).bit_length() - b0 + 1 - (1 if i == n else 0)   # |a_i / a_0| (/2) < 2^top
-            t = -((-top) // i)                                              # ceil(top / i)
-            e = t if e is None else max(e, t)
-    return 1 + (e if e is not None else 0)
+    for i in range(1, len(w)):
+        if sign * w[i] >= 0:
+            continue
+        best, best_j = None, None
+        for j in range(i):
+            if sign * w[j] > 0:
+                top = bits[i] - bits[j] + 1 + uses[j] + 1                  # 2^t_j |a_i| / a_j < 2^top
+                t = -((-top) // (i - j))                                    # ceil(top / (i - j))
+                if best is None or t < best:
+                    best, best_j = t, j
+        uses[best_j] += 1
+        e = best if e is None else max(e, best)
+    return None if e is None else 1 + e
 
 
 def _taylor_shift(c: list[int]) -> list[int]:
