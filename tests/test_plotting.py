@@ -163,3 +163,39 @@ def test_three_coinciding_curves_all_show_after_the_repair():
     assert hidden_lines(ax) == []
     kept = [ln.get_markevery() for ln in ax.get_lines()[:2]]
     assert kept[0] != kept[1]                                    # their markers do not sit on each other
+
+
+def _best_legend_over_a_mesh():
+    fig, ax = plt.subplots(figsize=(6, 4))
+    f = np.geomspace(0.1, 100.0, 120)
+    ax.pcolormesh(f, np.linspace(0.0, 1.0, 40), np.random.default_rng(0).random((39, 119)), shading="flat",
+                  cmap="Greys", alpha=0.2)
+    ax.plot(f, 0.9 - 0.8 * np.log10(f / 0.1) / 3.0, label="falling")
+    ax.set_xscale("log")
+    ax.legend(loc="best")
+    fig.tight_layout()
+    return fig, ax
+
+
+def test_tidy_fixes_a_best_legend_where_matplotlib_puts_it():
+    """Later draws (the check, the PNG) do not search for "best" again: the legend is fixed at
+    the place matplotlib's own search picks on the same figure, and the saved figure shows
+    it there."""
+    fig, ax = _best_legend_over_a_mesh()
+    ref, ref_ax = _best_legend_over_a_mesh()              # matplotlib's own choice, untouched
+    ref.canvas.draw()
+    want = ref_ax.get_legend().get_window_extent(ref.canvas.get_renderer()).bounds
+    tidy_figure(fig)
+    leg = ax.get_legend()
+    assert leg._loc != 0
+    fig.canvas.draw()
+    assert leg.get_window_extent(fig.canvas.get_renderer()).bounds == want
+    assert check_figure(fig) == []
+
+
+def test_a_best_legend_is_searched_again_where_the_limits_were_widened():
+    fig, ax = _best_legend_over_a_mesh()
+    ax.plot([100.0], [1.0], "o", markersize=12, label="edge")  # cut by the corner: the limits widen
+    ax.legend(loc="best")
+    assert "limits widened" in " ".join(tidy_figure(fig))
+    assert ax.get_legend()._loc == 0

@@ -431,6 +431,22 @@ def place_legend(ax, renderer=None, **legend_kw):
     return leg
 
 
+def _freeze_best(leg, renderer) -> int | None:
+    """Fix a legend at ``loc="best"`` at the place matplotlib picks now (one of its ten
+    named places), so that later draws do not search again: the search scans every artist
+    of the axes, on a log axis a mesh's every cell. Returns the place's code, or None when
+    the legend was not at "best" (or its place is none of the ten: it stays at "best")."""
+    if getattr(leg, "_loc", None) != 0:
+        return None
+    where = tuple(leg.get_window_extent(renderer).p0)
+    for code in range(1, len(leg.codes)):
+        leg.set_loc(code)
+        if tuple(leg.get_window_extent(renderer).p0) == where:
+            return code
+    leg.set_loc("best")
+    return None
+
+
 def _move(leg, ax, loc: str, anchor) -> None:
     leg.set_bbox_to_anchor(anchor, transform=ax.transAxes if anchor else None)
     leg.set_loc(loc)
@@ -694,15 +710,22 @@ def tidy_figure(fig) -> list[str]:
         if distinguish_curves(ax):
             done.append(f"axes {k}: distinct styles for coinciding curves")
     renderer = _renderer(fig)
+    frozen = {}
     for k, ax in axes:
         old = ax.get_legend()
         if old is None:
             continue
         box = old.get_window_extent(renderer).bounds
+        code = _freeze_best(old, renderer)
         leg = place_legend(ax, renderer)
         if leg is not old or leg.get_window_extent(renderer).bounds != box:
             done.append(f"axes {k}: legend moved off the data")
+        elif code is not None:
+            frozen[k] = leg
     widened = [k for k, ax in axes if include_markers(ax, renderer=renderer)]
+    for k in widened:                  # the data moved under a frozen legend: matplotlib chooses again
+        if k in frozen:
+            frozen[k].set_loc("best")
     done += [f"axes {k}: limits widened to show every marker" for k in sorted(widened)]
     return done
 
