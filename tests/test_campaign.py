@@ -155,9 +155,11 @@ def test_kill_then_resume(client, tmp_path):
     assert len(t) == 800 and t["sample"].is_unique and (t["sample"] == np.arange(800)).all()
     parts = pd.concat(load_parts(out / "parts"))
     assert parts["sample"].is_unique and len(parts) == 800
-    fresh = Campaign(slow, {"a": uniform(rel=0.2), "b": uniform(rel=0.2)}, samples=800, seed=5,
-                     params={"a": 1.0, "b": 2.0}).run(client=client, batch_size=100)
-    pd.testing.assert_frame_equal(t, fresh.table)
+    ab = camp.values()                                   # every sample once, as an uninterrupted run gives it
+    np.testing.assert_array_equal(t[["a", "b"]].to_numpy(), ab)
+    np.testing.assert_array_equal(t["y"].to_numpy(), ab[:, 0] * ab[:, 1])
+    np.testing.assert_array_equal(t["z"].to_numpy(), ab[:, 0] - ab[:, 1])
+    assert (t["error"] == "").all()
     # a different campaign in the same folder is refused
     other = Campaign(slow, {"a": uniform(rel=0.2), "b": uniform(rel=0.2)}, samples=800, seed=6,
                      params={"a": 1.0, "b": 2.0})
@@ -363,6 +365,32 @@ def test_distributions_moments_and_sobol_balance():
     z = table([1.0, 2.0, 3.0, 4.0]).values(u[:, 2], 0.0)
     assert [int((z == v).sum()) for v in (1.0, 2.0, 3.0, 4.0)] == [1024] * 4   # a (0, m, 1)-net per axis
     assert np.array_equal(unit_samples(100, 3, seed=11), u[:100])             # prefix of the same sequence
+
+
+@pytest.mark.parametrize("sampler", ["sobol", "lhs", "random"])
+def test_any_rows_are_the_rows_of_the_whole_draw(sampler):
+    """A worker draws only its batch's rows: scipy's own whole sequence (random_base2 for
+    Sobol) gives the same points, in any order of the rows, with gaps (a resumed campaign)."""
+    import pickle
+
+    from scipy.stats import qmc
+
+    from workbench.campaign.sampling import SampleRule, unit_samples
+
+    n, d = 1000, 4
+    whole = unit_samples(n, d, seed=5, sampler=sampler)
+    if sampler == "sobol":
+        assert np.array_equal(whole, qmc.Sobol(d, scramble=True, seed=5).random_base2(10)[:n])
+    rng = np.random.default_rng(0)
+    for rows in (np.arange(0, 1), np.arange(0, 37), np.arange(999, 1000), np.arange(300, 700),
+                 np.concatenate([np.arange(500, 520), np.arange(100, 130)]), rng.permutation(n)[:90]):
+        assert np.array_equal(unit_samples(n, d, seed=5, sampler=sampler, rows=rows), whole[rows])
+    camp = Campaign(lambda a, b: {"y": a + b}, {"a": uniform(rel=0.1), "b": normal(rel_sigma=0.02)}, samples=n,
+                    seed=5, sampler=sampler, params={"a": 2.0, "b": -3.0})
+    rule = pickle.loads(pickle.dumps(camp.rule))     # as a worker receives it
+    rows = np.concatenate([np.arange(640, 700), np.arange(10, 20)])
+    assert np.array_equal(rule.values(rows), camp.values()[rows])
+    assert camp.values().shape == (n, 2) and np.array_equal(rule.values(), camp.values())
 
 
 # ---------------------------------------------------------------- chunked maps
