@@ -352,3 +352,25 @@ def test_eight_parameter_box_beyond_its_kharitonov_margin_is_refuted_at_a_vertex
 def test_string_arguments_are_type_errors_naming_the_argument(call, name):
     with pytest.raises(TypeError, match=name):
         call(cubic())
+
+
+def test_minors_expanded_once_per_coefficient_set_and_equal_to_the_closed_form():
+    """The Lienard-Chipart polynomials of s^3 + a s^2 + b s + c are a_0 = 1, c, a and
+    Delta_2 = a b - c. A second box over the same parameters reuses the expansion (a stability
+    radius bisects over such boxes); another fixed c is a new coefficient set with its own minor."""
+    from workbench.robust.box import prepare
+
+    m = cubic()
+    p1 = prepare(m, {"a": (1.5, 2.5), "b": (2.0, 4.0)})
+    p2 = prepare(m, {"a": (1.9, 2.1), "b": (2.9, 3.1)})
+    assert p2.lc is p1.lc
+    p3 = prepare(m, {"a": (1.5, 2.5), "b": (2.0, 4.0)}, c=0.5)
+    assert p3.lc is not p1.lc
+    rng = np.random.default_rng(3)
+    for prob, c in ((p1, 1.0), (p3, 0.5)):
+        conds = dict(prob.lc)
+        assert set(conds) == {"a_0", "a_3", "a_1", "Delta_2"}
+        for a, b in rng.uniform((1.5, 2.0), (2.5, 4.0), size=(5, 2)):
+            assert conds["Delta_2"]([a, b]) == pytest.approx(a * b - c, rel=1e-14)
+            assert conds["a_3"]([a, b]) == pytest.approx(c, rel=1e-14)
+            assert conds["a_1"]([a, b]) == pytest.approx(a, rel=1e-14)

@@ -1395,7 +1395,9 @@ class Model:
         first-order coefficient (an inductance of zero), at ``vals``; with ``singular_limit``
         a vanishing mass (zero diagonal entry, and the singular M it makes) is accepted."""
         if self._z:
-            lhs = ca.Function("lhs", [self.p], [ca.vertcat(*[z.lhs for z in self._z])])
+            lhs = self._cache.get("lhs_fn")
+            if lhs is None:
+                lhs = self._cache["lhs_fn"] = ca.Function("lhs", [self.p], [ca.vertcat(*[z.lhs for z in self._z])])
             lv = np.array(lhs(list(vals.values())), dtype=float).ravel()
             for z, v in zip(self._z, lv):
                 if not np.isfinite(v) or v == 0:
@@ -1404,7 +1406,11 @@ class Model:
         if self._mech is None:
             return
         M = self._mech[0]
-        f = ca.Function("M", [self.p], [M])
+        # keyed on M itself: second_order checks its new M before it clears the cache
+        held = self._cache.get("mass_fn")
+        if held is None or held[0] is not M:
+            held = self._cache["mass_fn"] = (M, ca.Function("M", [self.p], [M]))
+        f = held[1]
         Mn = np.array(f(list(vals.values())), dtype=float).reshape(M.shape)
         if not np.all(np.isfinite(Mn)):
             raise ModelError("mass matrix M has NaN or infinite entries at the given parameters")

@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import itertools
 import time
-from collections import deque
+from collections import OrderedDict, deque
 from typing import Mapping
 
 import casadi as ca
@@ -197,7 +197,7 @@ class _Problem:
         self.coeffs, self.margin, self.fixed, self.fnum = coeffs, margin, fixed, fnum
         self.n = len(coeffs) - 1
         self._rejw = None
-        self.lc = _lienard_chipart_polys(coeffs) if self.n <= _LC_MAX_DEGREE else None
+        self.lc = _lienard_chipart_cached(coeffs) if self.n <= _LC_MAX_DEGREE else None
         if self.lc is not None:
             grid = max(int(np.prod([d + 1 for d in p.degrees()])) for _, p in self.lc)
             if grid > _LC_MAX_GRID:
@@ -563,6 +563,35 @@ def _jw_parts(a: list[Poly]) -> tuple[Poly, Poly]:
             t[e + (m,)] = sign * p.terms.get(e, 0.0)
             g[e + (m,)] = mg
     return (Poly(parts[0][0], nv + 1, parts[0][1], depth), Poly(parts[1][0], nv + 1, parts[1][1], depth))
+
+
+_LC_CACHE: "OrderedDict[tuple, list[tuple[str, Poly]]]" = OrderedDict()
+_LC_CACHE_SIZE = 32
+
+
+def _poly_key(p: Poly) -> tuple:
+    """The full content of a Poly, in its insertion order (the order fixes the summation order
+    of every product, so equal keys give bit-identical expansions)."""
+    return (p.nvars, p.depth, tuple(p.terms.items()), tuple(p.mag.items()))
+
+
+def _lienard_chipart_cached(a: list[Poly]) -> list[tuple[str, Poly]]:
+    """:func:`_lienard_chipart_polys`, memoised on the full content of the coefficient Polys.
+
+    A stability radius bisects over boxes of the same parameters, whose coefficient
+    polynomials (and so their symbolic Hurwitz minors, the expensive part of ``prepare``) do
+    not depend on the box bounds. The Polys returned are shared between calls and never
+    modified."""
+    key = tuple(_poly_key(p) for p in a)
+    hit = _LC_CACHE.get(key)
+    if hit is not None:
+        _LC_CACHE.move_to_end(key)
+        return hit
+    out = _lienard_chipart_polys(a)
+    _LC_CACHE[key] = out
+    if len(_LC_CACHE) > _LC_CACHE_SIZE:
+        _LC_CACHE.popitem(last=False)
+    return out
 
 
 def _lienard_chipart_polys(a: list[Poly]) -> list[tuple[str, Poly]]:
