@@ -150,6 +150,8 @@ def make_plant(model: Model, limits: dict, settings: dict | None = None, *, nonl
         vrel, i = x[iv3] - x[iv2], x[ii]
         hi = Rc * I + Bl * vrel + L * wl * (I - i)
         lo = -Rc * I + Bl * vrel - L * wl * (I + i)
+        if isinstance(x, np.ndarray):   # a recorded point (every grid point of a run): no CasADi call
+            return _fmin(_fmax(_fmin(_fmax(c, lo), hi), -U), U)
         return ca.fmin(ca.fmax(ca.fmin(ca.fmax(c, lo), hi), -U), U)
 
     def end_stops(x):
@@ -521,6 +523,16 @@ class ElectroSaturation:
                  f"failed steps (fallback 0 V) {m['failed_steps']}. While no limit binds the MPC's closed loop equals "
                  f"the discrete LQR of its cost to {self.far_error:.2g} (relative, base force). Section run time "
                  f"{self.run_time_s:.1f} s.")
+
+
+def _fmax(a: float, b: float) -> float:
+    """fmax of two floats (as CasADi's and C's: a NaN argument gives the other one)."""
+    return b if (a < b or a != a) else a
+
+
+def _fmin(a: float, b: float) -> float:
+    """fmin of two floats (as CasADi's and C's: a NaN argument gives the other one)."""
+    return b if (b < a or a != a) else a
 
 
 def _fmt(v) -> str:
