@@ -20,12 +20,21 @@ NOMINAL = {p.name: p.value for p in sec.PARAMS}
 def _band_integral(A, b, c, w1, w2):
     """int_{w1}^{w2} |c (jw I - A)^-1 b|^2 dw exactly: G = sum r_k / (s - l_k), and each term
     r_k conj(r_l) / ((jw - l_k)(-jw - conj l_l)) splits into two logarithms (Re l < 0)."""
+    return _band_integrals(A, b, [c], w1, w2)[0]
+
+
+def _band_integrals(A, b, cs, w1, w2):
+    """:func:`_band_integral` for several output rows ``cs`` (one eigendecomposition of A)."""
     lam, V = np.linalg.eig(A)
-    r = (c @ V) * np.linalg.solve(V, b)
+    Vb = np.linalg.solve(V, b)
     Ik = -1j * (np.log(1j * w2 - lam) - np.log(1j * w1 - lam))
     Jl = 1j * (np.log(-1j * w2 - lam.conj()) - np.log(-1j * w1 - lam.conj()))
-    num = np.outer(r, r.conj()) * (Ik[:, None] + Jl[None, :])
-    return float(np.real(np.sum(num / -(lam[:, None] + lam.conj()[None, :]))))
+    out = []
+    for c in cs:
+        r = (c @ V) * Vb
+        num = np.outer(r, r.conj()) * (Ik[:, None] + Jl[None, :])
+        out.append(float(np.real(np.sum(num / -(lam[:, None] + lam.conj()[None, :])))))
+    return out
 
 
 def _exact(mdl, values=NOMINAL, **design):
@@ -35,8 +44,8 @@ def _exact(mdl, values=NOMINAL, **design):
     if ab >= 0:
         return np.inf, np.inf, np.inf, ab
     w1, w2 = 2 * np.pi * np.array(sec.BAND_HZ)
-    out = [np.sqrt(values["psd_F"] / (2 * np.pi) * _band_integral(A, B[:, 0], C[mdl.output_names.index(n)], w1, w2))
-           for n in ("R", "stroke", "i")]
+    rows = [C[mdl.output_names.index(n)] for n in ("R", "stroke", "i")]
+    out = [np.sqrt(values["psd_F"] / (2 * np.pi) * v) for v in _band_integrals(A, B[:, 0], rows, w1, w2)]
     return (*out, ab)
 
 
@@ -62,8 +71,11 @@ def test_the_closed_form_integral_against_lyapunov_and_a_trapezoid(mdl):
     assert _band_integral(A, b, c, 0.0, 1e9) == pytest.approx(np.pi * c @ P @ c, rel=1e-7)
     w = np.linspace(2 * np.pi, 200 * np.pi, 400001)
     n = A.shape[0]
-    X = np.linalg.solve(1j * w[:, None, None] * np.eye(n) - A, np.broadcast_to(b[:, None], (w.size, n, 1)))
-    H = X[..., 0] @ c
+    H = np.empty(w.size, dtype=complex)
+    for k in range(0, w.size, 20000):      # in blocks: one 400001-matrix stack costs more than its solves
+        wk = w[k:k + 20000]
+        X = np.linalg.solve(1j * wk[:, None, None] * np.eye(n) - A, np.broadcast_to(b[:, None], (wk.size, n, 1)))
+        H[k:k + wk.size] = X[..., 0] @ c
     assert _band_integral(A, b, c, w[0], w[-1]) == pytest.approx(np.trapezoid(np.abs(H) ** 2, w), rel=1e-6)
 
 

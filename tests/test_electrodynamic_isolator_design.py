@@ -26,9 +26,15 @@ def quick():
     return sec.study(case.analyse(), {}, quick=True)
 
 
-def test_optimum_is_feasible_by_eigenvalues():
+@pytest.fixture(scope="module")
+def optimum():
+    """The nominal (K1, K0) optimum (:func:`sec.optimum`), solved once for the tests that check it."""
+    return sec.optimum(build())
+
+
+def test_optimum_is_feasible_by_eigenvalues(optimum):
     mdl = build()
-    r = sec.optimum(mdl)
+    r = optimum
     assert r.success, r.status
     pk, ab = _peak_and_abscissa(mdl, **r.values)
     assert ab <= -sec.MARGIN + 1e-6
@@ -36,11 +42,11 @@ def test_optimum_is_feasible_by_eigenvalues():
     assert pk == pytest.approx(r.objective, rel=1e-3)
 
 
-def test_optimum_against_a_grid_along_the_active_bound():
+def test_optimum_against_a_grid_along_the_active_bound(optimum):
     """K0 sits on its upper bound; along it, a K1 grid (eigenvalues for the margin, numpy sweep
     for the peak) has its best feasible point next to the optimizer's K1."""
     mdl = build()
-    r = sec.optimum(mdl)
+    r = optimum
     assert r.values["K0"] == pytest.approx(sec.OVER_GAINS["K0"][1], rel=1e-6)
     K1 = np.linspace(50.0, 300.0, 126)
     J = []
