@@ -199,3 +199,22 @@ def test_a_best_legend_is_searched_again_where_the_limits_were_widened():
     ax.legend(loc="best")
     assert "limits widened" in " ".join(tidy_figure(fig))
     assert ax.get_legend()._loc == 0
+
+
+def test_the_layout_without_the_best_legends_search_is_the_same_layout():
+    """A legend at "best" inside its axes cannot move the axes: matplotlib's own
+    tight_layout (legend included) puts every axes at the same place."""
+    from workbench.plotting import tight_layout
+
+    figs = []
+    for ours in (False, True):
+        fig, axs = plt.subplots(1, 2, figsize=(9, 4))
+        for ax in axs:
+            ax.plot(X, np.sin(6 * X), label="a long label for the legend")
+            ax.set_xlabel("x [m]")
+            ax.legend(loc="best")
+        axs[1].legend(loc="upper left", bbox_to_anchor=(1.0, 1.0))   # outside: it takes part
+        tight_layout(fig) if ours else fig.tight_layout()
+        figs.append([ax.get_position().bounds for ax in axs])
+        assert all(ax.get_legend().get_in_layout() for ax in axs)
+    assert figs[0] == figs[1]

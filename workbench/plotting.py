@@ -25,7 +25,7 @@ import numpy as np
 
 __all__ = ["engineering_ticks", "axis_label", "hidden_lines", "distinguish_curves", "place_legend",
            "include_markers", "mark_sparse_sweeps", "sweep_style", "check_figure", "tidy_figure",
-           "limits", "legend", "boxes", "point", "axes_labels"]
+           "tight_layout", "limits", "legend", "boxes", "point", "axes_labels"]
 
 _STEP_PX = 2.0          # spacing of the samples along a curve
 _MAX_SAMPLES = 4000     # per curve
@@ -447,6 +447,29 @@ def _freeze_best(leg, renderer) -> int | None:
     return None
 
 
+def tight_layout(fig) -> None:
+    """``fig.tight_layout()`` without searching a place for the legends at ``loc="best"``
+    inside their axes: such a legend lies inside its axes' box, so it cannot change the
+    layout, and its search (every artist of the axes, a mesh's every cell) is left to the
+    draw that needs it.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    """
+    held = [leg for leg in (ax.get_legend() for ax in fig.axes)
+            if leg is not None and leg.get_in_layout() and getattr(leg, "_loc", None) == 0
+            and getattr(leg, "_bbox_to_anchor", None) is None]
+    for leg in held:
+        leg.set_in_layout(False)
+    try:
+        fig.tight_layout()
+    finally:
+        for leg in held:
+            leg.set_in_layout(True)
+
+
 def _move(leg, ax, loc: str, anchor) -> None:
     leg.set_bbox_to_anchor(anchor, transform=ax.transAxes if anchor else None)
     leg.set_loc(loc)
@@ -715,8 +738,8 @@ def tidy_figure(fig) -> list[str]:
         old = ax.get_legend()
         if old is None:
             continue
-        box = old.get_window_extent(renderer).bounds
         code = _freeze_best(old, renderer)
+        box = old.get_window_extent(renderer).bounds
         leg = place_legend(ax, renderer)
         if leg is not old or leg.get_window_extent(renderer).bounds != box:
             done.append(f"axes {k}: legend moved off the data")

@@ -291,7 +291,9 @@ class Report:
             raise
         if title:
             fig.suptitle(title)
-        fig.tight_layout()
+        from ..plotting import tight_layout
+
+        tight_layout(fig)
         self.figure(fig, name, caption, key=key)
 
     def model_equations(self, model, caption: str = "") -> None:
