@@ -694,7 +694,7 @@ def check_figure(fig, *, tight: bool = False) -> list[str]:
 
     if not isinstance(fig, Figure):
         raise TypeError(f"check_figure: fig must be a matplotlib Figure, got {type(fig).__name__}")
-    fig.canvas.draw()                  # axis labels take their place beside the tick labels at draw time
+    fig.draw_without_rendering()       # axis labels take their place beside the tick labels at draw time
     renderer = fig.canvas.get_renderer()
     axes = [(k, ax) for k, ax in enumerate(fig.axes)
             if ax.get_visible() and ax.axison and ax.get_label() != "<colorbar>"]
