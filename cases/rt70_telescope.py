@@ -167,7 +167,7 @@ def derivative_checks(plant: mb.Plant, configs: np.ndarray, seed: int = 5) -> di
     return {"sdot_chain_vs_ad": float(e_sdot), "bias_vs_lagrange": float(e_lag), "gravity_vs_potential": float(e_grav)}
 
 
-def free_simulation(plant: mb.Plant, duration: float = 0.5, points: int = 101, seed: int = 3):
+def free_simulation(plant: mb.Plant, duration: float = 0.5, points: int = 101, seed: int = 3, form: str = "matrix"):
     """Free undamped motion from a perturbed pointing configuration (inputs zero).
 
     Non-stiff Adams/functional CVODES, so no Jacobian of the 84-state rhs is formed.
@@ -182,6 +182,9 @@ def free_simulation(plant: mb.Plant, duration: float = 0.5, points: int = 101, s
         Times recorded.
     seed : int, optional
         Seed of the perturbation.
+    form : {"matrix", "vector"}, optional
+        The form of the right-hand side (``workbench.multibody.Plant.rhs_function``; equal to
+        rounding, "vector" builds its integrator about 3x faster).
 
     Returns
     -------
@@ -193,7 +196,8 @@ def free_simulation(plant: mb.Plant, duration: float = 0.5, points: int = 101, s
     dq = rng.normal(scale=1e-4, size=plant.n)
     qd0 = rng.normal(scale=1e-3, size=plant.n)
     return mb.simulate(plant, q0 + dq, qd0, np.linspace(0.0, duration, points), rtol=1e-10, atol=1e-12,
-                       options={"linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional"})
+                       options={"linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional"},
+                       form=form)
 
 
 def time_rhs(plant: mb.Plant, compile: bool = True, repeats: int = 200) -> dict:
@@ -358,8 +362,9 @@ def analyse(quick: bool = False, **overrides: float) -> Results:
     Parameters
     ----------
     quick : bool, optional
-        For tests: a 0.05 s free motion instead of 0.5 s and the generated code timed without
-        compiling it.
+        For tests: a 0.05 s free motion instead of 0.5 s (with the vector form of the
+        right-hand side, equal to rounding, whose integrator is built faster) and the
+        generated code timed without compiling it.
     **overrides : float
         Parameter values by name overriding the nominal ones of ``PARAMS`` [SI units].
 
@@ -375,7 +380,7 @@ def analyse(quick: bool = False, **overrides: float) -> Results:
     plant = build(**overrides)
     configs = random_configurations(50, plant.n)
     sim = free_simulation(build(friction=False, wind=False, **overrides), duration=0.05 if quick else 0.5,
-                          points=11 if quick else 101)
+                          points=11 if quick else 101, form="vector" if quick else "matrix")
     lin, az_modes, coupling = azimuth_subspace_spectrum(build(friction=False, **overrides))
     _, az_i, _ = azimuth_subspace_spectrum(build(friction=False, inertias="implied", **overrides))
     return Results(

@@ -42,6 +42,21 @@ def test_full_model_mass_matrix_and_energy_identity(full):
     assert chk["kinetic_energy_rel_error"] < 1e-12
 
 
+def test_vector_form_of_the_rhs_is_the_matrix_form(full):
+    """B q' as products of vectors and the symmetric A (LDL^T) against eq. 9 with B formed as a matrix."""
+    rng = np.random.default_rng(5)
+    q0 = rt.pointing_configuration(full)
+    fm, fv = full.rhs_function(), full.rhs_function(form="vector")
+    for _ in range(4):
+        x = np.concatenate([q0 + rng.normal(scale=1e-2, size=full.n), rng.normal(scale=0.1, size=full.n)])
+        u = rng.normal(scale=1e5, size=full.n_inputs)
+        ref, got = np.array(fm(x, u)).ravel(), np.array(fv(x, u)).ravel()
+        assert np.abs(got - ref).max() < 1e-11 * np.abs(ref).max()
+        assert not np.array_equal(got, ref)                  # a second route, not the same evaluation
+    with pytest.raises(ValueError, match="form"):
+        full.rhs_function(form="tensor")
+
+
 def test_azimuth_torque_enters_alpha1_only_at_rest(full):
     s = full.system
     lin = mb.linearise(full, rt.pointing_configuration(full))

@@ -186,8 +186,10 @@ def simulate(plant: PointingPlant, ctrl: PointingController, wind: bool = True, 
         s under the same gust (exact discretisation), superposed on steady sidereal tracking,
         so that the slow gust response is already stationary at t = 0.
     generated : bool, optional
-        The plant's right-hand side as compiled C (:func:`compiled_rhs`; about 3x faster per
-        step, compiled once per plant): worth it for many runs.
+        The plant's right-hand side as compiled C (:func:`compiled_rhs`, the matrix form of
+        eq. 9; compiled once per plant): worth it for many runs. False: the vector form of
+        ``Plant.rhs_function`` on CasADi's virtual machine (equal to rounding, about half the
+        cost per step of the matrix form there; nothing to compile).
 
     Returns
     -------
@@ -344,7 +346,7 @@ def _compile(plant: PointingPlant, ctrl: PointingController, pl: mb.Plant, gap: 
     uvec[names.index("M_Dv1")] = tau
     uvec[names.index("Wx5")] = F_gain * w[1]
     uvec[names.index("Mz5")] = Mz_gain * w[1]
-    rhs = compiled_rhs(pl) if generated else pl.rhs_function()
+    rhs = compiled_rhs(pl) if generated else pl.rhs_function(form="vector")
     xp_dot = rhs(ca.vertcat(q, qd), ca.vertcat(*uvec))
     z_dot = (ca.mtimes(ca.DM(ctrl.Az), z) + ca.mtimes(ca.DM(ctrl.Bz), us)
              + ca.mtimes(ca.DM(ctrl.L), y - ca.mtimes(ca.DM(ctrl.Cz), z)))

@@ -106,7 +106,7 @@ class SimulationResult:
 def simulate(plant: Plant, q0: Sequence[float], qd0: Sequence[float], t: Sequence[float],
              u: Sequence[float] | Callable[[float], Sequence[float]] | None = None,
              method: str = "cvodes", rtol: float = 1e-10, atol: float = 1e-12,
-             record_energy: bool = True, options: dict | None = None) -> SimulationResult:
+             record_energy: bool = True, options: dict | None = None, form: str = "matrix") -> SimulationResult:
     """Integrate ``x' = f(x, u)`` over the grid ``t`` (zero-order hold on ``u`` if callable).
 
     Parameters
@@ -127,6 +127,10 @@ def simulate(plant: Plant, q0: Sequence[float], qd0: Sequence[float], t: Sequenc
         Record the mechanical energy at each time.
     options : dict, optional
         Further integrator options.
+    form : {"matrix", "vector"}, optional
+        The form of the right-hand side (:meth:`Plant.rhs_function`): "vector" is equal to
+        rounding with about a third of the operations, and its integrator is built (with the
+        Jacobian CVODES asks for) in about a third of the time.
 
     Returns
     -------
@@ -137,6 +141,8 @@ def simulate(plant: Plant, q0: Sequence[float], qd0: Sequence[float], t: Sequenc
     ------
     ParameterError
         A bad grid or initial state.
+    ValueError
+        An unknown ``form``.
     SimulationError
         The integrator returned non-finite states (its status in the message).
     """
@@ -149,7 +155,7 @@ def simulate(plant: Plant, q0: Sequence[float], qd0: Sequence[float], t: Sequenc
     x0 = np.concatenate([_vector(q0, n, "q0"), _vector(qd0, n, "qd0")])
     x = ca.MX.sym("x", 2 * n)
     p = ca.MX.sym("p", plant.n_inputs)
-    ode = plant.rhs_function()(x, p)
+    ode = plant.rhs_function(form)(x, p)
     opts = {"abstol": atol, "reltol": rtol} if method in ("cvodes", "idas") else {}
     opts.update(options or {})
     const_u = not callable(u)
