@@ -36,6 +36,7 @@ Readings chosen (each is a row of "Seed claims vs workbench"):
 """
 from __future__ import annotations
 
+import copy
 import time
 from dataclasses import dataclass
 
@@ -227,7 +228,8 @@ def analyse(quick: bool = False, **overrides: float) -> Results:
     ----------
     quick : bool, optional
         For tests: orders r = 0 and 14 only, one seed, coarser frequency grids, the nonlinear
-        runs on CasADi's virtual machine (the full study compiles the right-hand side once).
+        runs on CasADi's virtual machine with the vector form of the right-hand side (equal to
+        rounding; the full study compiles the matrix form once).
     **overrides : float
         Parameter values by name overriding the nominal ones of ``PARAMS`` [SI units].
 
@@ -239,29 +241,7 @@ def analyse(quick: bool = False, **overrides: float) -> Results:
     t_start = time.perf_counter()
     P = build(**overrides)
     orders = QUICK_ORDERS if quick else FLEX_ORDERS
-    npts = 600 if quick else 3000
-    bt_min = P.balanced(None)
-    hsv = bt_min.hsv[:bt_min.r + 2]
-    errs = truncation_errors(P, orders, w=np.geomspace(*W_GRID, npts))
-    sp, mf, rank, wts = modal_ranking(P)
-    reach = [k for k in rank if wts[k] > 1e-9 * wts.max()]
-    S = P.scaled()
-    w = np.geomspace(*W_GRID, npts)
-    G = frequency_response(S, w).response
-    mrows = []
-    for m in range(1, len(reach) + 1):
-        Mm = modal_truncated(sp, mf, reach[:m])
-        bt = P.balanced(Mm.nstates)
-        mrows.append((m, Mm.nstates, hinf_error(G, frequency_response(Mm, w).response),
-                      hinf_error(G, frequency_response(bt.reduced, w).response), bt.bound))
-    wf = np.geomspace(0.5, 200, 500 if quick else 1500)
-    curves = {f"full ({S.nstates} states)": frequency_response(S, wf, output=1, input=0).magnitude}
-    for r in (2, 6):
-        curves[f"balanced, order {2 + r}"] = frequency_response(P.balanced(2 + r).reduced, wf, output=1,
-                                                                input=0).magnitude
-    for m in (1, 3):
-        curves[f"modal, {m} mode(s)"] = frequency_response(modal_truncated(sp, mf, reach[:m]), wf, output=1,
-                                                           input=0).magnitude
+    hsv, n_hsv, errs, modal, mrows, wf, curves = _reduction(P, orders, 600 if quick else 3000, 500 if quick else 1500)
     ctrls = {r: design(P, r) for r in orders}
     max_re = {r: c.max_real_pole(P) for r, c in ctrls.items()}
     robust = {r: noise_robustness(P, r) for r in orders}
@@ -275,10 +255,49 @@ def analyse(quick: bool = False, **overrides: float) -> Results:
             seeds[r] = SEEDS[:1] if quick or r not in MULTI_SEED_ORDERS else SEEDS
             runs[r] = [simulate(P, ctrls[r], seed=sd, generated=not quick) for sd in seeds[r]]
             calm[r] = simulate(P, ctrls[r], wind=False, generated=not quick)
-    return Results(plant=P, orders=orders, hsv=hsv, n_hsv_total=len(bt_min.hsv), truncation=errs,
-                   modal=(sp, mf, reach, wts), modal_rows=mrows, responses=(wf / 2 / np.pi, curves), ctrls=ctrls,
+    return Results(plant=P, orders=orders, hsv=hsv, n_hsv_total=n_hsv, truncation=errs,
+                   modal=modal, modal_rows=mrows, responses=(wf / 2 / np.pi, curves), ctrls=ctrls,
                    max_re=max_re, robust=robust, psd=psd, kalman_std=kstd, t_lin=t_lin, e_lin=e_lin, runs=runs,
                    calm=calm, seeds=seeds, seconds=time.perf_counter() - t_start)
+
+
+#: reductions of a design model (see _reduction), a few recent ones
+_REDUCTIONS: dict = {}
+
+
+def _reduction(P: PointingPlant, orders: tuple, npts: int, nwf: int) -> tuple:
+    """Balanced and modal truncation of the design model: Hankel values, truncation errors on
+    ``npts`` frequencies, the modal ranking and rows, the responses on ``nwf`` frequencies.
+
+    They depend on the design model only (not on wind, noise or the controller's weights):
+    remembered per (design model, orders, grids), returned as copies."""
+    key = (P.design_key, tuple(orders), int(npts), int(nwf))
+    if key not in _REDUCTIONS:
+        bt_min = P.balanced(None)
+        w = np.geomspace(*W_GRID, npts)
+        errs = truncation_errors(P, orders, w=w)
+        sp, mf, rank, wts = modal_ranking(P)
+        reach = [k for k in rank if wts[k] > 1e-9 * wts.max()]
+        S = P.scaled()
+        G = frequency_response(S, w).response
+        mrows = []
+        for m in range(1, len(reach) + 1):
+            Mm = modal_truncated(sp, mf, reach[:m])
+            bt = P.balanced(Mm.nstates)
+            mrows.append((m, Mm.nstates, hinf_error(G, frequency_response(Mm, w).response),
+                          hinf_error(G, frequency_response(bt.reduced, w).response), bt.bound))
+        wf = np.geomspace(0.5, 200, nwf)
+        curves = {f"full ({S.nstates} states)": frequency_response(S, wf, output=1, input=0).magnitude}
+        for r in (2, 6):
+            curves[f"balanced, order {2 + r}"] = frequency_response(P.balanced(2 + r).reduced, wf, output=1,
+                                                                    input=0).magnitude
+        for m in (1, 3):
+            curves[f"modal, {m} mode(s)"] = frequency_response(modal_truncated(sp, mf, reach[:m]), wf, output=1,
+                                                               input=0).magnitude
+        if len(_REDUCTIONS) >= 4:
+            _REDUCTIONS.pop(next(iter(_REDUCTIONS)))
+        _REDUCTIONS[key] = (bt_min.hsv[:bt_min.r + 2], len(bt_min.hsv), errs, (sp, mf, reach, wts), mrows, wf, curves)
+    return copy.deepcopy(_REDUCTIONS[key])
 
 
 # --------------------------------------------------------------------------- claims

@@ -73,6 +73,11 @@ _OWN = param_dict(OWN_PARAMS)
 STRUCTURE_PARAMS = [p for p in _rt70.PARAMS if p.name != "zeta_pair"]
 
 
+#: balanced truncations by (design model, order), shared by the plants of one design model
+_BT_CACHE: dict = {}
+_BT_CACHE_SIZE = 64
+
+
 @dataclass(kw_only=True)
 class PointingPlant:
     """The nonlinear seven-body plant with wind moments and friction, its output
@@ -111,6 +116,10 @@ class PointingPlant:
     def balanced(self, order: int | None = None) -> ro.BalancedTruncation:
         """Balanced truncation of the scaled design model, computed once per order.
 
+        Remembered per design model (the bytes of ``A``, ``B``, ``C``) and order, so plants
+        that differ only in parameters outside the design model (wind, noise, time step)
+        share it.
+
         Parameters
         ----------
         order : int, optional
@@ -122,10 +131,20 @@ class PointingPlant:
             The reduced model with its Hankel singular values.
         """
         if order not in self._bt:
-            S = self.scaled()
-            self._bt[order] = (ro.balanced_truncation(S.A, S.B, S.C, tol=1e-9) if order is None
-                               else ro.balanced_truncation(S.A, S.B, S.C, order=int(order)))
+            key = (self.design_key, None if order is None else int(order))
+            if key not in _BT_CACHE:
+                S = self.scaled()
+                if len(_BT_CACHE) >= _BT_CACHE_SIZE:
+                    _BT_CACHE.pop(next(iter(_BT_CACHE)))
+                _BT_CACHE[key] = (ro.balanced_truncation(S.A, S.B, S.C, tol=1e-9) if order is None
+                                  else ro.balanced_truncation(S.A, S.B, S.C, order=int(order)))
+            self._bt[order] = _BT_CACHE[key]
         return self._bt[order]
+
+    @property
+    def design_key(self) -> tuple:
+        """The design model as a hashable key (shapes and bytes of ``A``, ``B``, ``C``)."""
+        return tuple((M.shape, M.tobytes()) for M in (self.A, self.B, self.C))
 
     def gust_torque_gain(self) -> tuple[float, float]:
         """The dish's azimuth moment and drag force per m/s of gust speed.
