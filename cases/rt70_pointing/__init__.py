@@ -68,6 +68,9 @@ PAPER_ACCURACY = CLAIMS["pointing_accuracy_arcsec"]     # arcsec
 #: balanced states of the flexible part kept by the estimators of the compromise
 FLEX_ORDERS = (0, 2, 4, 6, 8, 10, 14)
 QUICK_ORDERS = (0, 14)
+#: quick mode: the wind runs end this long after the settle [s] (the runs without wind keep their
+#: length: the order-0 backlash limit cycle needs about 1.5 s to build up)
+QUICK_WIND_WINDOW = 0.5
 #: orders whose nonlinear wind runs are repeated over all SEEDS (the others: SEEDS[0]; run-time budget)
 MULTI_SEED_ORDERS = (0, 6, 14)
 SEEDS = (1, 2, 3)
@@ -227,9 +230,10 @@ def analyse(quick: bool = False, **overrides: float) -> Results:
     Parameters
     ----------
     quick : bool, optional
-        For tests: orders r = 0 and 14 only, one seed, coarser frequency grids, the nonlinear
-        runs on CasADi's virtual machine with the vector form of the right-hand side (equal to
-        rounding; the full study compiles the matrix form once).
+        For tests: orders r = 0 and 14 only, one seed, coarser frequency grids, the wind runs
+        only ``QUICK_WIND_WINDOW`` s past the settle, the nonlinear runs on CasADi's virtual
+        machine with the vector form of the right-hand side (equal to rounding; the full study
+        compiles the matrix form once).
     **overrides : float
         Parameter values by name overriding the nominal ones of ``PARAMS`` [SI units].
 
@@ -250,10 +254,11 @@ def analyse(quick: bool = False, **overrides: float) -> Results:
     kstd = {r: float(np.sqrt((c.Cdish @ c.P[:-1, :-1] @ c.Cdish.T)[0, 0])) for r, c in ctrls.items()}
     t_lin, e_lin = tracking_error_linear(P, ctrls[orders[-1]])
     runs, calm, seeds = {}, {}, {}
+    t_wind = min(P.values["duration"], P.values["settle"] + QUICK_WIND_WINDOW) if quick else None
     for r in tqdm(orders, desc="nonlinear runs per estimator order", disable=None, leave=False):
         if max_re[r] < 0:
             seeds[r] = SEEDS[:1] if quick or r not in MULTI_SEED_ORDERS else SEEDS
-            runs[r] = [simulate(P, ctrls[r], seed=sd, generated=not quick) for sd in seeds[r]]
+            runs[r] = [simulate(P, ctrls[r], seed=sd, duration=t_wind, generated=not quick) for sd in seeds[r]]
             calm[r] = simulate(P, ctrls[r], wind=False, generated=not quick)
     return Results(plant=P, orders=orders, hsv=hsv, n_hsv_total=n_hsv, truncation=errs,
                    modal=modal, modal_rows=mrows, responses=(wf / 2 / np.pi, curves), ctrls=ctrls,
@@ -481,14 +486,15 @@ def _report_compromise(r: Results, rep) -> None:
     paper_acc = PAPER_ACCURACY
     rep.heading("The compromise: stationary linear RMS and the nonlinear seven-body model")
     multi = [k for k in r.seeds if len(r.seeds[k]) > 1]
+    t_wind = float(next(iter(r.runs.values()))[0].t[-1]) if r.runs else v["duration"]   # shorter when quick
     rep.text(f"Primary statistic: the stationary RMS of the dish azimuth error of the LINEAR closed loop (full "
              f"design model), from the PSD integral of |H(f)|² times Davenport's spectrum over "
              f"{v['gust_f_min']:g}-{v['gust_f_max']:g} Hz (`workbench.analysis.stationary_rms`), plus the encoder "
              f"noise's share (Lyapunov equation). Most of it is the quasi-static twist of the dish under slow gusts "
-             f"(f S(f) peaks near 0.014 Hz), which no estimator order changes. The nonlinear runs ({v['duration']:g} s, "
+             f"(f S(f) peaks near 0.014 Hz), which no estimator order changes. The nonlinear runs ({t_wind:g} s, "
              f"statistics after {v['settle']:g} s) start from the linear closed loop's state after a "
              f"{v['preload']:g} s preload under the same gust (about 10 slow time constants), superposed on steady "
-             f"tracking; a {v['duration'] - v['settle']:g} s window of a gust whose energy sits at periods of ~70 s "
+             f"tracking; a {t_wind - v['settle']:g} s window of a gust whose energy sits at periods of ~70 s "
              f"is one sample, so they are given as mean and min-max over seeds {list(SEEDS)} for orders r = "
              f"{multi} and seed {SEEDS[0]} for the others.")
     pe = r.pointing_error()
@@ -543,7 +549,7 @@ def _report_compromise(r: Results, rep) -> None:
         shown = ks[:: max(1, len(ks) // 3)]
         t = r.runs[shown[0]][0].t
         traces = {f"order {r.ctrls[k].n_estimator}": r.runs[k][0].dish_error for k in shown}
-        traces[f"no wind, order {r.ctrls[top].n_estimator}"] = r.calm[top].dish_error
+        traces[f"no wind, order {r.ctrls[top].n_estimator}"] = r.calm[top].dish_error[:t.size]
         with rep.axes("pointing_error", "dish azimuth pointing error in time (shaded: the settle, left out of the "
                       "statistics)", size=(7, 3.5)) as ax:
             figures.curves(ax, t, traces, xlabel="t", xunit="s", ylabel="azimuth pointing error", yunit="arcsec")

@@ -217,9 +217,11 @@ def simulate(plant: PointingPlant, ctrl: PointingController, wind: bool = True, 
     kg = rtv["gear_stiffness"]
     key = (id(plant), id(ctrl), friction, backlash, N, generated)
     if key not in _STEP_CACHE:
-        _STEP_CACHE.clear()
-        _STEP_CACHE[key] = _compile(plant, ctrl, pl, gap, N, generated)
-    acc = _STEP_CACHE[key]
+        if len(_STEP_CACHE) >= 4:             # the wind and calm runs of one controller may differ in N
+            _STEP_CACHE.pop(next(iter(_STEP_CACHE)))
+        # the plant and controller are held with their step, so their ids are not reused meanwhile
+        _STEP_CACHE[key] = (plant, ctrl, _compile(plant, ctrl, pl, gap, N, generated))
+    acc = _STEP_CACHE[key][2]
     # initial state: tracking already (rigid ramp at rate), gear in contact, estimator on the reference
     w_s = v["sidereal_rate"]
     x0 = np.zeros(2 * n + 2 + nz)
