@@ -289,8 +289,7 @@ def build(drive: str = "torque", gravity: bool = True, friction: bool = True, wi
     if mobility == "azimuth":
         for b in bs:
             b.mobility = (0, 0, 0, 0, 0, 1)
-    graph = mb.KinematicGraph(PARENTS, BODY_NAMES, "earth")
-    sysm = mb.MultibodySystem(graph, bs, gravity=(0.0, 0.0, -G_N) if gravity else (0.0, 0.0, 0.0))
+    sysm = _system(bs, gravity)
     Q = sysm.elastic_force() + sysm.damping_force()
     if gravity:
         Q += sysm.gravity_force()
@@ -379,6 +378,23 @@ def azimuth_subspace_spectrum(plant: mb.Plant) -> tuple[mb.LinearisedPlant, mb.M
 
 
 # --------------------------------------------------------------------------- private functions
+#: symbolic systems by their bodies' data and gravity (the variants of one structure -- friction,
+#: wind, drive -- differ only in their forces and share the system), a few recent ones
+_SYSTEMS: dict = {}
+
+
+def _system(bs: list[mb.Body], gravity: bool) -> mb.MultibodySystem:
+    """The MultibodySystem of the bodies ``bs`` on the RT-70 graph, built once per bodies' data."""
+    key = (bool(gravity), tuple((b.name, b.mass, b.inertia.tobytes(), b.offset.tobytes(), b.mobility,
+                                 b.stiffness.tobytes(), b.damping.tobytes()) for b in bs))
+    if key not in _SYSTEMS:
+        if len(_SYSTEMS) >= 8:
+            _SYSTEMS.pop(next(iter(_SYSTEMS)))
+        graph = mb.KinematicGraph(PARENTS, BODY_NAMES, "earth")
+        _SYSTEMS[key] = mb.MultibodySystem(graph, bs, gravity=(0.0, 0.0, -G_N) if gravity else (0.0, 0.0, 0.0))
+    return _SYSTEMS[key]
+
+
 def _pair_weights(Xi: np.ndarray, graph: mb.KinematicGraph | None) -> tuple[np.ndarray, float]:
     g = graph or mb.KinematicGraph(PARENTS, BODY_NAMES, "earth")
     idx = [REDUCED_INDEX[j] for j in range(1, 8)]
