@@ -188,7 +188,7 @@ def simulate(plant: PointingPlant, ctrl: PointingController, wind: bool = True, 
     generated : bool, optional
         The plant's right-hand side as compiled C (:func:`compiled_rhs`, the matrix form of
         eq. 9; compiled once per plant): worth it for many runs. False: the vector form of
-        ``Plant.rhs_function`` on CasADi's virtual machine (equal to rounding, about half the
+        ``Plant.rhs_function`` on CasADi's virtual machine (equal to rounding, under half the
         cost per step of the matrix form there; nothing to compile).
 
     Returns

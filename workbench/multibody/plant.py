@@ -124,8 +124,8 @@ class Plant:
             L_C'^T (M_C q')``, and ``A = S Theta_C S^T`` from its upper triangle (exactly
             symmetric, solved by sparse LDL^T instead of ``linsol``), in one expression with
             common subexpressions shared: equal to the matrix form to rounding (1e-13
-            relative on the RT-70 model) at about 40 % of its cost on CasADi's virtual
-            machine.
+            relative on the RT-70 model) at a quarter to a half of its cost on CasADi's
+            virtual machine (``benchmarks/rt70_rhs_forms.py``).
 
         Returns
         -------

@@ -129,8 +129,8 @@ def simulate(plant: Plant, q0: Sequence[float], qd0: Sequence[float], t: Sequenc
         Further integrator options.
     form : {"matrix", "vector"}, optional
         The form of the right-hand side (:meth:`Plant.rhs_function`): "vector" is equal to
-        rounding with about a third of the operations, and its integrator is built (with the
-        Jacobian CVODES asks for) in about a third of the time.
+        rounding with about a third of the operations, and its integrator (with the Jacobian
+        CVODES builds) is made 3-4x faster.
 
     Returns
     -------
