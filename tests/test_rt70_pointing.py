@@ -156,7 +156,8 @@ def test_preloaded_nonlinear_run_continues_the_linear_closed_loop(plant):
     follows the linear closed loop (exact discretisation, same gust) from t = 0 on."""
     c = pt.design(plant, 2)
     v = plant.values
-    run = pt.simulate(plant, c, friction=False, backlash=False, noise=False, duration=0.5, seed=2)
+    seed = pt.SEEDS[0]                        # the module study's gust: its 30 s preload is synthesised once
+    run = pt.simulate(plant, c, friction=False, backlash=False, noise=False, duration=0.5, seed=seed)
     Acl, _, Bw = c.closed_loop(plant)
     Mz, _ = plant.gust_torque_gain()
     n = Acl.shape[0]
@@ -164,9 +165,9 @@ def test_preloaded_nonlinear_run_continues_the_linear_closed_loop(plant):
     S = plant.scaled()
     cd = np.zeros(n)
     cd[:S.A.shape[0]] = S.C[1]
-    x = pt.linear_preload(plant, c, 2)
+    x = pt.linear_preload(plant, c, seed)
     e = [cd @ x]
-    for uk in pt.gust_speed(run.t[:-1], v, seed=2):
+    for uk in pt.gust_speed(run.t[:-1], v, seed=seed):
         x = E[:n, :n] @ x + E[:n, n] * uk
         e.append(cd @ x)
     e = np.array(e)
