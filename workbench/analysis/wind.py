@@ -141,6 +141,9 @@ class Gust:
         return ax
 
 
+_GUST_BLOCK = 1024     # times per block of the synthesis
+
+
 def synthesize_gust(t, psd: Callable[[np.ndarray], np.ndarray], f_min: float, f_max: float,
                     seed: int = 0, lines: int = 600) -> Gust:
     """``u(t) = sum_k sqrt(2 S(f_k) df_k) cos(2 pi f_k t + phi_k)`` (Shinozuka's sum of cosines).
@@ -188,7 +191,11 @@ def synthesize_gust(t, psd: Callable[[np.ndarray], np.ndarray], f_min: float, f_
     if S.shape != f.shape or np.any(~np.isfinite(S)) or np.any(S < 0):
         raise ParameterError("psd(f) must return finite values >= 0, one per frequency")
     phase = np.random.default_rng(seed).uniform(0, 2 * np.pi, lines)
-    u = (np.sqrt(2 * S * df)[None, :] * np.cos(2 * np.pi * t[:, None] * f[None, :] + phase[None, :])).sum(axis=1)
+    amp = np.sqrt(2 * S * df)
+    u = np.empty(t.size)
+    for i in range(0, t.size, _GUST_BLOCK):     # blocks of times: the same row sums, no t.size x lines array
+        tb = t[i:i + _GUST_BLOCK]
+        u[i:i + _GUST_BLOCK] = (amp[None, :] * np.cos(2 * np.pi * tb[:, None] * f[None, :] + phase[None, :])).sum(axis=1)
     return Gust(t, u, f, S, df)
 
 
