@@ -3,6 +3,7 @@ main dish, dry friction, the pointing outputs and the linear design model (motor
 gear). Private to the case rt70_pointing."""
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -116,7 +117,7 @@ class PointingPlant:
     def balanced(self, order: int | None = None) -> ro.BalancedTruncation:
         """Balanced truncation of the scaled design model, computed once per order.
 
-        Remembered per design model (the bytes of ``A``, ``B``, ``C``) and order, so plants
+        Remembered per design model (:attr:`design_key`) and order, so plants
         that differ only in parameters outside the design model (wind, noise, time step)
         share it.
 
@@ -142,9 +143,13 @@ class PointingPlant:
         return self._bt[order]
 
     @property
-    def design_key(self) -> tuple:
-        """The design model as a hashable key (shapes and bytes of ``A``, ``B``, ``C``)."""
-        return tuple((M.shape, M.tobytes()) for M in (self.A, self.B, self.C))
+    def design_key(self) -> str:
+        """The design model as a key: SHA-256 of the shapes and bytes of ``A``, ``B``, ``C``."""
+        h = hashlib.sha256()
+        for M in (self.A, self.B, self.C):
+            h.update(repr((M.shape, M.dtype.str)).encode())
+            h.update(np.ascontiguousarray(M).tobytes())
+        return h.hexdigest()
 
     def gust_torque_gain(self) -> tuple[float, float]:
         """The dish's azimuth moment and drag force per m/s of gust speed.
