@@ -36,6 +36,7 @@ Readings chosen (each is a row of "Seed claims vs workbench"):
 """
 from __future__ import annotations
 
+import copy
 import time
 from dataclasses import dataclass
 
@@ -67,6 +68,9 @@ PAPER_ACCURACY = CLAIMS["pointing_accuracy_arcsec"]     # arcsec
 #: balanced states of the flexible part kept by the estimators of the compromise
 FLEX_ORDERS = (0, 2, 4, 6, 8, 10, 14)
 QUICK_ORDERS = (0, 14)
+#: quick mode: the wind runs end this long after the settle [s] (the runs without wind keep their
+#: length: the order-0 backlash limit cycle needs about 1.5 s to build up)
+QUICK_WIND_WINDOW = 0.5
 #: orders whose nonlinear wind runs are repeated over all SEEDS (the others: SEEDS[0]; run-time budget)
 MULTI_SEED_ORDERS = (0, 6, 14)
 SEEDS = (1, 2, 3)
@@ -226,8 +230,10 @@ def analyse(quick: bool = False, **overrides: float) -> Results:
     Parameters
     ----------
     quick : bool, optional
-        For tests: orders r = 0 and 14 only, one seed, coarser frequency grids, the nonlinear
-        runs on CasADi's virtual machine (the full study compiles the right-hand side once).
+        For tests: orders r = 0 and 14 only, one seed, coarser frequency grids, the wind runs
+        only ``QUICK_WIND_WINDOW`` s past the settle, the nonlinear runs on CasADi's virtual
+        machine with the vector form of the right-hand side (equal to rounding; the full study
+        compiles the matrix form once).
     **overrides : float
         Parameter values by name overriding the nominal ones of ``PARAMS`` [SI units].
 
@@ -239,29 +245,7 @@ def analyse(quick: bool = False, **overrides: float) -> Results:
     t_start = time.perf_counter()
     P = build(**overrides)
     orders = QUICK_ORDERS if quick else FLEX_ORDERS
-    npts = 600 if quick else 3000
-    bt_min = P.balanced(None)
-    hsv = bt_min.hsv[:bt_min.r + 2]
-    errs = truncation_errors(P, orders, w=np.geomspace(*W_GRID, npts))
-    sp, mf, rank, wts = modal_ranking(P)
-    reach = [k for k in rank if wts[k] > 1e-9 * wts.max()]
-    S = P.scaled()
-    w = np.geomspace(*W_GRID, npts)
-    G = frequency_response(S, w).response
-    mrows = []
-    for m in range(1, len(reach) + 1):
-        Mm = modal_truncated(sp, mf, reach[:m])
-        bt = P.balanced(Mm.nstates)
-        mrows.append((m, Mm.nstates, hinf_error(G, frequency_response(Mm, w).response),
-                      hinf_error(G, frequency_response(bt.reduced, w).response), bt.bound))
-    wf = np.geomspace(0.5, 200, 500 if quick else 1500)
-    curves = {f"full ({S.nstates} states)": frequency_response(S, wf, output=1, input=0).magnitude}
-    for r in (2, 6):
-        curves[f"balanced, order {2 + r}"] = frequency_response(P.balanced(2 + r).reduced, wf, output=1,
-                                                                input=0).magnitude
-    for m in (1, 3):
-        curves[f"modal, {m} mode(s)"] = frequency_response(modal_truncated(sp, mf, reach[:m]), wf, output=1,
-                                                           input=0).magnitude
+    hsv, n_hsv, errs, modal, mrows, wf, curves = _reduction(P, orders, 600 if quick else 3000, 500 if quick else 1500)
     ctrls = {r: design(P, r) for r in orders}
     max_re = {r: c.max_real_pole(P) for r, c in ctrls.items()}
     robust = {r: noise_robustness(P, r) for r in orders}
@@ -270,15 +254,55 @@ def analyse(quick: bool = False, **overrides: float) -> Results:
     kstd = {r: float(np.sqrt((c.Cdish @ c.P[:-1, :-1] @ c.Cdish.T)[0, 0])) for r, c in ctrls.items()}
     t_lin, e_lin = tracking_error_linear(P, ctrls[orders[-1]])
     runs, calm, seeds = {}, {}, {}
+    t_wind = min(P.values["duration"], P.values["settle"] + QUICK_WIND_WINDOW) if quick else None
     for r in tqdm(orders, desc="nonlinear runs per estimator order", disable=None, leave=False):
         if max_re[r] < 0:
             seeds[r] = SEEDS[:1] if quick or r not in MULTI_SEED_ORDERS else SEEDS
-            runs[r] = [simulate(P, ctrls[r], seed=sd, generated=not quick) for sd in seeds[r]]
+            runs[r] = [simulate(P, ctrls[r], seed=sd, duration=t_wind, generated=not quick) for sd in seeds[r]]
             calm[r] = simulate(P, ctrls[r], wind=False, generated=not quick)
-    return Results(plant=P, orders=orders, hsv=hsv, n_hsv_total=len(bt_min.hsv), truncation=errs,
-                   modal=(sp, mf, reach, wts), modal_rows=mrows, responses=(wf / 2 / np.pi, curves), ctrls=ctrls,
+    return Results(plant=P, orders=orders, hsv=hsv, n_hsv_total=n_hsv, truncation=errs,
+                   modal=modal, modal_rows=mrows, responses=(wf / 2 / np.pi, curves), ctrls=ctrls,
                    max_re=max_re, robust=robust, psd=psd, kalman_std=kstd, t_lin=t_lin, e_lin=e_lin, runs=runs,
                    calm=calm, seeds=seeds, seconds=time.perf_counter() - t_start)
+
+
+#: reductions of a design model (see _reduction), a few recent ones
+_REDUCTIONS: dict = {}
+
+
+def _reduction(P: PointingPlant, orders: tuple, npts: int, nwf: int) -> tuple:
+    """Balanced and modal truncation of the design model: Hankel values, truncation errors on
+    ``npts`` frequencies, the modal ranking and rows, the responses on ``nwf`` frequencies.
+
+    They depend on the design model only (not on wind, noise or the controller's weights):
+    remembered per (design model, orders, grids), returned as copies."""
+    key = (P.design_key, tuple(orders), int(npts), int(nwf))
+    if key not in _REDUCTIONS:
+        bt_min = P.balanced(None)
+        w = np.geomspace(*W_GRID, npts)
+        errs = truncation_errors(P, orders, w=w)
+        sp, mf, rank, wts = modal_ranking(P)
+        reach = [k for k in rank if wts[k] > 1e-9 * wts.max()]
+        S = P.scaled()
+        G = frequency_response(S, w).response
+        mrows = []
+        for m in range(1, len(reach) + 1):
+            Mm = modal_truncated(sp, mf, reach[:m])
+            bt = P.balanced(Mm.nstates)
+            mrows.append((m, Mm.nstates, hinf_error(G, frequency_response(Mm, w).response),
+                          hinf_error(G, frequency_response(bt.reduced, w).response), bt.bound))
+        wf = np.geomspace(0.5, 200, nwf)
+        curves = {f"full ({S.nstates} states)": frequency_response(S, wf, output=1, input=0).magnitude}
+        for r in (2, 6):
+            curves[f"balanced, order {2 + r}"] = frequency_response(P.balanced(2 + r).reduced, wf, output=1,
+                                                                    input=0).magnitude
+        for m in (1, 3):
+            curves[f"modal, {m} mode(s)"] = frequency_response(modal_truncated(sp, mf, reach[:m]), wf, output=1,
+                                                               input=0).magnitude
+        if len(_REDUCTIONS) >= 4:
+            _REDUCTIONS.pop(next(iter(_REDUCTIONS)))
+        _REDUCTIONS[key] = (bt_min.hsv[:bt_min.r + 2], len(bt_min.hsv), errs, (sp, mf, reach, wts), mrows, wf, curves)
+    return copy.deepcopy(_REDUCTIONS[key])
 
 
 # --------------------------------------------------------------------------- claims
@@ -462,14 +486,15 @@ def _report_compromise(r: Results, rep) -> None:
     paper_acc = PAPER_ACCURACY
     rep.heading("The compromise: stationary linear RMS and the nonlinear seven-body model")
     multi = [k for k in r.seeds if len(r.seeds[k]) > 1]
+    t_wind = float(next(iter(r.runs.values()))[0].t[-1]) if r.runs else v["duration"]   # shorter when quick
     rep.text(f"Primary statistic: the stationary RMS of the dish azimuth error of the LINEAR closed loop (full "
              f"design model), from the PSD integral of |H(f)|² times Davenport's spectrum over "
              f"{v['gust_f_min']:g}-{v['gust_f_max']:g} Hz (`workbench.analysis.stationary_rms`), plus the encoder "
              f"noise's share (Lyapunov equation). Most of it is the quasi-static twist of the dish under slow gusts "
-             f"(f S(f) peaks near 0.014 Hz), which no estimator order changes. The nonlinear runs ({v['duration']:g} s, "
+             f"(f S(f) peaks near 0.014 Hz), which no estimator order changes. The nonlinear runs ({t_wind:g} s, "
              f"statistics after {v['settle']:g} s) start from the linear closed loop's state after a "
              f"{v['preload']:g} s preload under the same gust (about 10 slow time constants), superposed on steady "
-             f"tracking; a {v['duration'] - v['settle']:g} s window of a gust whose energy sits at periods of ~70 s "
+             f"tracking; a {t_wind - v['settle']:g} s window of a gust whose energy sits at periods of ~70 s "
              f"is one sample, so they are given as mean and min-max over seeds {list(SEEDS)} for orders r = "
              f"{multi} and seed {SEEDS[0]} for the others.")
     pe = r.pointing_error()
@@ -524,7 +549,7 @@ def _report_compromise(r: Results, rep) -> None:
         shown = ks[:: max(1, len(ks) // 3)]
         t = r.runs[shown[0]][0].t
         traces = {f"order {r.ctrls[k].n_estimator}": r.runs[k][0].dish_error for k in shown}
-        traces[f"no wind, order {r.ctrls[top].n_estimator}"] = r.calm[top].dish_error
+        traces[f"no wind, order {r.ctrls[top].n_estimator}"] = r.calm[top].dish_error[:t.size]
         with rep.axes("pointing_error", "dish azimuth pointing error in time (shaded: the settle, left out of the "
                       "statistics)", size=(7, 3.5)) as ax:
             figures.curves(ax, t, traces, xlabel="t", xunit="s", ylabel="azimuth pointing error", yunit="arcsec")
