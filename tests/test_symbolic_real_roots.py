@@ -150,7 +150,7 @@ def test_the_positive_root_bound_holds_against_60_digit_roots():
                 w = int_mul(w, [64, -(64 + rng.randint(1, 70))])
         k = _positive_bound_exponent(w)
         with mpmath.workdps(60):
-            roots = mpmath.polyroots([mpmath.mpf(c) for c in w], maxsteps=400, extraprec=400)
+            roots = mpmath.polyroots([mpmath.mpf(c) for c in w[::-1]], maxsteps=400, extraprec=400, asc=True)
         pos = [r.real for r in roots if abs(r.imag) <= 1e-40 * (1 + abs(r)) and r.real > 0]
         if k is None:
             assert not pos, w
