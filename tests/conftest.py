@@ -1,8 +1,14 @@
 import os
 from pathlib import Path
 
-import matplotlib
-import pytest
+# One BLAS / OpenMP thread per test process (unless the caller set a count): the xdist workers
+# already fill the cores, and OpenBLAS threads spinning beside them cost about a sixth of the
+# suite's CPU time (measured). Set before numpy is first imported (matplotlib imports it).
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import matplotlib  # noqa: E402
+import pytest  # noqa: E402
 
 matplotlib.use("Agg")
 os.environ.setdefault("WORKBENCH_PROGRESS", "0")

@@ -191,26 +191,41 @@ def test_root_bound_does_not_overflow():
     assert np.isfinite(rho) and 1e200 < rho <= fujiwara * 1.01     # the root near -1e200 lies inside
 
 
-def test_single_thread_blas_restores_the_thread_count():
-    from workbench.threads import blas_threads, single_thread_blas
+@pytest.fixture
+def blas_on_two_threads():
+    """Each OpenBLAS (numpy's, scipy's) on two threads for the test, whatever the session's
+    count (the suite runs on one), so that one thread inside a block and the count restored
+    after it can be seen; the session's counts are put back at the end."""
+    from workbench.threads import _apis, blas_threads
 
     before = blas_threads()
     if not before:
-        pytest.skip("no BLAS library that threadpoolctl can see")
+        pytest.skip("no OpenBLAS found beside numpy or scipy (their wheels bundle one)")
+    for _, put in _apis():
+        put(2)
+    yield
+    for (_, put), n in zip(_apis(), before):
+        put(n)
+
+
+def test_single_thread_blas_restores_the_thread_count(blas_on_two_threads):
+    from workbench.threads import blas_threads, single_thread_blas
+
+    before = blas_threads()
+    assert set(before) == {2}
     with single_thread_blas():
         assert set(blas_threads()) == {1}
         a = np.random.default_rng(0).random((7, 7)) @ np.ones((7, 4000))
     assert blas_threads() == before and a.shape == (7, 4000)
 
 
-def test_single_thread_blas_nested_and_concurrent_blocks_restore_once():
+def test_single_thread_blas_nested_and_concurrent_blocks_restore_once(blas_on_two_threads):
     import threading
 
     from workbench.threads import blas_threads, single_thread_blas
 
     before = blas_threads()
-    if not before:
-        pytest.skip("no BLAS library that threadpoolctl can see")
+    assert set(before) == {2}
     inside = threading.Event()
     release = threading.Event()
 
