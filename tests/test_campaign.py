@@ -391,6 +391,11 @@ def test_any_rows_are_the_rows_of_the_whole_draw(sampler):
     rows = np.concatenate([np.arange(640, 700), np.arange(10, 20)])
     assert np.array_equal(rule.values(rows), camp.values()[rows])
     assert camp.values().shape == (n, 2) and np.array_equal(rule.values(), camp.values())
+    camp.values()[:, 0] = 1e6                          # a caller's copy: the campaign's values stay
+    assert np.array_equal(camp.values(), rule.values())
+    for bad in ([n], [-1], [0.5]):
+        with pytest.raises(ValueError, match="rows"):
+            unit_samples(n, d, seed=5, sampler=sampler, rows=np.array(bad))
 
 
 # ---------------------------------------------------------------- chunked maps
@@ -648,8 +653,22 @@ def _worker_environ():
 _ENVIRON_AT_IMPORT = _worker_environ()      # before the module's cluster was started
 
 
-def test_local_cluster_workers_are_single_threaded_and_leave_this_process_alone(client):
+def test_local_cluster_workers_are_single_threaded_and_leave_this_process_alone(client, monkeypatch):
     assert _worker_environ() == _ENVIRON_AT_IMPORT       # the nannies' variables are not left here
     for env in client.run(_worker_environ).values():
         assert env["OMP_NUM_THREADS"] == "1" and env["OPENBLAS_NUM_THREADS"] == "1"
         assert env["MALLOC_TRIM_THRESHOLD_"] == _ENVIRON_AT_IMPORT["MALLOC_TRIM_THRESHOLD_"]   # glibc's own unless set
+    # the test session itself runs on one thread (tests/conftest.py): with other counts here, the
+    # workers still get one thread and this process keeps its own
+    from workbench.campaign.cluster import local_client
+
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        monkeypatch.setenv(var, "3")
+    c, owned = local_client(1)
+    try:
+        for env in c.run(_worker_environ).values():
+            assert env["OMP_NUM_THREADS"] == "1" and env["OPENBLAS_NUM_THREADS"] == "1"
+        assert os.environ["OMP_NUM_THREADS"] == os.environ["OPENBLAS_NUM_THREADS"] == "3"
+    finally:
+        for o in owned:
+            o.close()

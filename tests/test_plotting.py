@@ -218,3 +218,17 @@ def test_the_layout_without_the_best_legends_search_is_the_same_layout():
         figs.append([ax.get_position().bounds for ax in axs])
         assert all(ax.get_legend().get_in_layout() for ax in axs)
     assert figs[0] == figs[1]
+
+
+def test_a_best_legend_larger_than_its_axes_takes_part_in_the_layout():
+    from workbench.plotting import tight_layout
+
+    figs = []
+    for ours in (False, True):
+        fig, axs = plt.subplots(1, 2, figsize=(6, 3))
+        for ax in axs:
+            ax.plot(X, X, label="a label much longer than the narrow axes it belongs to")
+            ax.legend(loc="best")
+        tight_layout(fig) if ours else fig.tight_layout()
+        figs.append([ax.get_position().bounds for ax in axs])
+    assert figs[0] == figs[1]

@@ -449,18 +449,26 @@ def _freeze_best(leg, renderer) -> int | None:
 
 def tight_layout(fig) -> None:
     """``fig.tight_layout()`` without searching a place for the legends at ``loc="best"``
-    inside their axes: such a legend lies inside its axes' box, so it cannot change the
-    layout, and its search (every artist of the axes, a mesh's every cell) is left to the
-    draw that needs it.
+    that fit inside their axes: every place the search may pick then lies inside the axes'
+    box, so such a legend cannot change the layout, and its search (every artist of the
+    axes, a mesh's every cell) is left to the draw that needs it. A legend larger than its
+    axes takes part as in matplotlib.
 
     Parameters
     ----------
     fig : matplotlib.figure.Figure
         The figure.
     """
+    renderer = fig.canvas.get_renderer()
+
+    def fits(leg) -> bool:   # its size does not depend on its place: no search
+        box = leg._legend_box.get_bbox(renderer)
+        pad = 2 * leg.borderaxespad * renderer.points_to_pixels(leg._fontsize)
+        return box.width + pad <= leg.axes.bbox.width and box.height + pad <= leg.axes.bbox.height
+
     held = [leg for leg in (ax.get_legend() for ax in fig.axes)
             if leg is not None and leg.get_in_layout() and getattr(leg, "_loc", None) == 0
-            and getattr(leg, "_bbox_to_anchor", None) is None]
+            and getattr(leg, "_bbox_to_anchor", None) is None and fits(leg)]
     for leg in held:
         leg.set_in_layout(False)
     try:
@@ -713,7 +721,9 @@ def tidy_figure(fig) -> list[str]:
     sweeps markers (:func:`mark_sparse_sweeps`), a legend that covers data another place
     (:func:`place_legend`), and the limits room for every marker (:func:`include_markers`).
     The axes keep their places and sizes (save with ``bbox_inches="tight"`` to hold a
-    legend moved outside).
+    legend moved outside). A legend at ``loc="best"`` is fixed at the named place
+    matplotlib picks now (so that the check and the saved figure see the same place),
+    except on axes whose limits were widened, where it is left at "best".
 
     Parameters
     ----------

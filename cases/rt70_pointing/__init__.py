@@ -487,12 +487,13 @@ def _report_compromise(r: Results, rep) -> None:
     rep.heading("The compromise: stationary linear RMS and the nonlinear seven-body model")
     multi = [k for k in r.seeds if len(r.seeds[k]) > 1]
     t_wind = float(next(iter(r.runs.values()))[0].t[-1]) if r.runs else v["duration"]   # shorter when quick
+    calm_len = f"; {v['duration']:g} s without wind" if t_wind != v["duration"] else ""
     rep.text(f"Primary statistic: the stationary RMS of the dish azimuth error of the LINEAR closed loop (full "
              f"design model), from the PSD integral of |H(f)|² times Davenport's spectrum over "
              f"{v['gust_f_min']:g}-{v['gust_f_max']:g} Hz (`workbench.analysis.stationary_rms`), plus the encoder "
              f"noise's share (Lyapunov equation). Most of it is the quasi-static twist of the dish under slow gusts "
              f"(f S(f) peaks near 0.014 Hz), which no estimator order changes. The nonlinear runs ({t_wind:g} s, "
-             f"statistics after {v['settle']:g} s) start from the linear closed loop's state after a "
+             f"statistics after {v['settle']:g} s{calm_len}) start from the linear closed loop's state after a "
              f"{v['preload']:g} s preload under the same gust (about 10 slow time constants), superposed on steady "
              f"tracking; a {t_wind - v['settle']:g} s window of a gust whose energy sits at periods of ~70 s "
              f"is one sample, so they are given as mean and min-max over seeds {list(SEEDS)} for orders r = "

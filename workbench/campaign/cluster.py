@@ -110,6 +110,8 @@ def local_client(workers: int | None = None):
     n = workers or os.cpu_count() or 1
     environ = dict(os.environ)
     try:
+        # one BLAS / OpenMP thread per worker whatever this process has (its workers inherit it)
+        os.environ.update({v: "1" for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")})
         with dask.config.set(_LOCAL_CONFIG), _main_hidden():
             cluster = LocalCluster(n_workers=n, processes=True, threads_per_worker=1, dashboard_address=None,
                                    silence_logs=40)

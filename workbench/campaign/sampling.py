@@ -50,10 +50,16 @@ def unit_samples(n: int, d: int, seed: int, sampler: str = "sobol", rows: np.nda
     Raises
     ------
     ValueError
-        An unknown sampler.
+        An unknown sampler, or ``rows`` outside [0, n).
     """
     if sampler not in SAMPLERS:
         raise ValueError(f"sampler must be one of {', '.join(SAMPLERS)}, got {sampler!r}")
+    if rows is not None:
+        rows = np.asarray(rows)
+        if rows.ndim != 1 or (rows.size and (not np.issubdtype(rows.dtype, np.integer) or rows.min() < 0
+                                             or rows.max() >= n)):
+            raise ValueError(f"rows must be sample indices in [0, {n}), a 1-D integer array")
+        rows = rows.astype(np.int64, copy=False)
     count = n if rows is None else len(rows)
     if d == 0:
         return np.zeros((count, 0))
@@ -65,7 +71,6 @@ def unit_samples(n: int, d: int, seed: int, sampler: str = "sobol", rows: np.nda
             return u if rows is None else u[rows]
         if count == 0:
             return np.zeros((0, d))
-        rows = None if rows is None else np.asarray(rows, dtype=np.int64)
         first = 0 if rows is None else int(rows.min())
         last = n - 1 if rows is None else int(rows.max())
         engine = qmc.Sobol(d, scramble=True, seed=seed)
@@ -123,7 +128,7 @@ class SampleRule:
         if self.sampler != "sobol":   # the whole set is one draw: kept after the first batch
             if "all" not in self._cache:
                 self._cache["all"] = self._map(unit_samples(self.samples, len(self.names), self.seed, self.sampler))
-            return self._cache["all"] if rows is None else self._cache["all"][rows]
+            return self._cache["all"].copy() if rows is None else self._cache["all"][rows]
         return self._map(unit_samples(self.samples, len(self.names), self.seed, self.sampler, rows))
 
     def _map(self, u: np.ndarray) -> np.ndarray:

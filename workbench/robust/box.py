@@ -37,6 +37,7 @@ Kharitonov test is exact, so "stable" never rests on an unbounded rounding error
 from __future__ import annotations
 
 import itertools
+import threading
 import time
 from collections import OrderedDict, deque
 from typing import Mapping
@@ -567,6 +568,7 @@ def _jw_parts(a: list[Poly]) -> tuple[Poly, Poly]:
 
 _LC_CACHE: "OrderedDict[tuple, list[tuple[str, Poly]]]" = OrderedDict()
 _LC_CACHE_SIZE = 32
+_LC_LOCK = threading.Lock()
 
 
 def _poly_key(p: Poly) -> tuple:
@@ -583,14 +585,16 @@ def _lienard_chipart_cached(a: list[Poly]) -> list[tuple[str, Poly]]:
     not depend on the box bounds. The Polys returned are shared between calls and never
     modified."""
     key = tuple(_poly_key(p) for p in a)
-    hit = _LC_CACHE.get(key)
-    if hit is not None:
-        _LC_CACHE.move_to_end(key)
-        return hit
+    with _LC_LOCK:
+        hit = _LC_CACHE.get(key)
+        if hit is not None:
+            _LC_CACHE.move_to_end(key)
+            return hit
     out = _lienard_chipart_polys(a)
-    _LC_CACHE[key] = out
-    if len(_LC_CACHE) > _LC_CACHE_SIZE:
-        _LC_CACHE.popitem(last=False)
+    with _LC_LOCK:
+        _LC_CACHE[key] = out
+        if len(_LC_CACHE) > _LC_CACHE_SIZE:
+            _LC_CACHE.popitem(last=False)
     return out
 
 
