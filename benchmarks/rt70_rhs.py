@@ -6,7 +6,13 @@ Routes:
   vm         casadi.Function evaluated by CasADi's virtual machine
   generated  CodeGenerator C compiled with gcc (-O1), loaded with casadi.external
              (skipped, with the reason, when no compiler is found)
-plus 1000 right-hand sides in one call (Function.map) and a 0.2 s free RK4 simulation.
+plus 1000 right-hand sides in one call (Function.map) and a 0.2 s free RK4 simulation. Then the
+two forms of ``Plant.rhs_function`` on the virtual machine:
+  matrix   A(q) and B(q, q') formed as matrices, b = Q - B q', solve with the plant's linsol
+  vector   B q' = S (Theta_C (S'^T q') + Phi_C Theta_C V0) as products of vectors, A from its
+           upper triangle, common subexpressions shared, LDL^T solve
+(SX instructions, one call, a map over 1000 points, the construction of a CVODES integrator,
+which builds the Jacobian of the right-hand side, and the largest difference: rounding).
 
 Run: .venv/bin/python benchmarks/rt70_rhs.py
 """
@@ -103,6 +109,42 @@ def main() -> None:
                 raise RuntimeError(f"RK4 simulation ({name}) returned non-finite states")
         print("free simulation 0.2 s (RK4, 200 steps): " + ", ".join(f"{k} {v:.2f} s" for k, v in times.items())
               + (f", ratio vm/gen {times['vm'] / times['generated']:.2f}" if "generated" in times else ""))
+    print()
+    forms(plant, x, rng)
+
+
+def forms(plant, x: np.ndarray, rng: np.random.Generator) -> None:
+    """The matrix and the vector form of ``Plant.rhs_function`` on the virtual machine: instructions,
+    one call, a map over 1000 points, a CVODES integrator's construction, their largest difference."""
+    n, nu = plant.n, plant.n_inputs
+    u = rng.normal(scale=1e4, size=nu)
+    N = 1000
+    X = np.tile(x[:, None], (1, N)) + rng.normal(scale=1e-4, size=(2 * n, N))
+    U = np.tile(u[:, None], (1, N))
+    fA, fQ = plant.mass_function(), plant.force_function()
+    f_ab = plant._mass_and_force_vector()
+    print(f"the two forms of the right-hand side: SX instructions matrix form "
+          f"{fA.n_instructions() + fQ.n_instructions()} (A {fA.n_instructions()}, Q and b {fQ.n_instructions()}), "
+          f"vector form {f_ab.n_instructions()}")
+    t, out = {}, {}
+    for form in ("matrix", "vector"):
+        f = plant.rhs_function(form)
+        t[form, "call"] = per_call(f, x, u)
+        m = f.map(N, "serial")
+        t[form, "map"] = per_call(m, X, U, repeats=3) / N
+        out[form] = np.array(m(X, U))
+        xs, ps = ca.MX.sym("x", 2 * n), ca.MX.sym("p", nu)
+        t0 = time.perf_counter()
+        F = ca.integrator("sim", "cvodes", {"x": xs, "p": ps, "ode": f(xs, ps)}, 0.0, 0.01)
+        t[form, "integrator"] = time.perf_counter() - t0
+        del F
+    err = float(np.abs(out["vector"] - out["matrix"]).max() / np.abs(out["matrix"]).max())
+    print(f"largest difference of the forms, relative to max |xdot|: {err:.2g}\n")
+    print(f"{'':28s} {'matrix':>10s} {'vector':>10s} {'matrix/vector':>14s}")
+    for k, label, unit in (("call", "one call", 1e6), ("map", f"per point, map over {N}", 1e6),
+                           ("integrator", "CVODES integrator built", 1.0)):
+        print(f"{label + (' [us]' if unit > 1 else ' [s]'):28s} {t['matrix', k] * unit:10.2f} "
+              f"{t['vector', k] * unit:10.2f} {t['matrix', k] / t['vector', k]:14.2f}")
 
 
 if __name__ == "__main__":

@@ -125,7 +125,7 @@ class Plant:
             symmetric, solved by sparse LDL^T instead of ``linsol``), in one expression with
             common subexpressions shared: equal to the matrix form to rounding (1e-13
             relative on the RT-70 model) at a quarter to a half of its cost on CasADi's
-            virtual machine (``benchmarks/rt70_rhs_forms.py``).
+            virtual machine (``benchmarks/rt70_rhs.py``).
 
         Returns
         -------
