@@ -25,6 +25,7 @@ import numpy as np
 from workbench import Param
 from workbench import multibody as mb
 from workbench import fe_reduced as red
+from workbench.memo import BoundedCache
 from workbench.params import ParameterError, param_dict, resolve_overrides
 
 __all__ = ["G_N", "SRC", "H_R_EXTRACTED", "OMEGA_R_PRINTED", "P_R_PRINTED_TECH", "XI_R_PRINTED_TECH",
@@ -380,19 +381,15 @@ def azimuth_subspace_spectrum(plant: mb.Plant) -> tuple[mb.LinearisedPlant, mb.M
 # --------------------------------------------------------------------------- private functions
 #: symbolic systems by their bodies' data and gravity (the variants of one structure -- friction,
 #: wind, drive -- differ only in their forces and share the system), a few recent ones
-_SYSTEMS: dict = {}
+_SYSTEMS = BoundedCache(8)
 
 
 def _system(bs: list[mb.Body], gravity: bool) -> mb.MultibodySystem:
     """The MultibodySystem of the bodies ``bs`` on the RT-70 graph, built once per bodies' data."""
     key = (bool(gravity), tuple((b.name, b.mass, b.inertia.tobytes(), b.offset.tobytes(), b.mobility,
                                  b.stiffness.tobytes(), b.damping.tobytes()) for b in bs))
-    if key not in _SYSTEMS:
-        if len(_SYSTEMS) >= 8:
-            _SYSTEMS.pop(next(iter(_SYSTEMS)))
-        graph = mb.KinematicGraph(PARENTS, BODY_NAMES, "earth")
-        _SYSTEMS[key] = mb.MultibodySystem(graph, bs, gravity=(0.0, 0.0, -G_N) if gravity else (0.0, 0.0, 0.0))
-    return _SYSTEMS[key]
+    return _SYSTEMS.get(key, lambda: mb.MultibodySystem(mb.KinematicGraph(PARENTS, BODY_NAMES, "earth"), bs,
+                                                        gravity=(0.0, 0.0, -G_N) if gravity else (0.0, 0.0, 0.0)))
 
 
 def _pair_weights(Xi: np.ndarray, graph: mb.KinematicGraph | None) -> tuple[np.ndarray, float]:

@@ -44,6 +44,7 @@ import numpy as np
 
 from workbench.analysis import frequency_response
 from tqdm.auto import tqdm
+from workbench.memo import BoundedCache
 from workbench.report import figures
 from workbench.report.claims import Claim
 
@@ -267,7 +268,7 @@ def analyse(quick: bool = False, **overrides: float) -> Results:
 
 
 #: reductions of a design model (see _reduction), a few recent ones
-_REDUCTIONS: dict = {}
+_REDUCTIONS = BoundedCache(4)
 
 
 def _reduction(P: PointingPlant, orders: tuple, npts: int, nwf: int) -> tuple:
@@ -277,32 +278,33 @@ def _reduction(P: PointingPlant, orders: tuple, npts: int, nwf: int) -> tuple:
     They depend on the design model only (not on wind, noise or the controller's weights):
     remembered per (design model, orders, grids), returned as copies."""
     key = (P.design_key, tuple(orders), int(npts), int(nwf))
-    if key not in _REDUCTIONS:
-        bt_min = P.balanced(None)
-        w = np.geomspace(*W_GRID, npts)
-        errs = truncation_errors(P, orders, w=w)
-        sp, mf, rank, wts = modal_ranking(P)
-        reach = [k for k in rank if wts[k] > 1e-9 * wts.max()]
-        S = P.scaled()
-        G = frequency_response(S, w).response
-        mrows = []
-        for m in range(1, len(reach) + 1):
-            Mm = modal_truncated(sp, mf, reach[:m])
-            bt = P.balanced(Mm.nstates)
-            mrows.append((m, Mm.nstates, hinf_error(G, frequency_response(Mm, w).response),
-                          hinf_error(G, frequency_response(bt.reduced, w).response), bt.bound))
-        wf = np.geomspace(0.5, 200, nwf)
-        curves = {f"full ({S.nstates} states)": frequency_response(S, wf, output=1, input=0).magnitude}
-        for r in (2, 6):
-            curves[f"balanced, order {2 + r}"] = frequency_response(P.balanced(2 + r).reduced, wf, output=1,
-                                                                    input=0).magnitude
-        for m in (1, 3):
-            curves[f"modal, {m} mode(s)"] = frequency_response(modal_truncated(sp, mf, reach[:m]), wf, output=1,
-                                                               input=0).magnitude
-        if len(_REDUCTIONS) >= 4:
-            _REDUCTIONS.pop(next(iter(_REDUCTIONS)))
-        _REDUCTIONS[key] = (bt_min.hsv[:bt_min.r + 2], len(bt_min.hsv), errs, (sp, mf, reach, wts), mrows, wf, curves)
-    return copy.deepcopy(_REDUCTIONS[key])
+    return copy.deepcopy(_REDUCTIONS.get(key, lambda: _reduce(P, orders, npts, nwf)))
+
+
+def _reduce(P: PointingPlant, orders: tuple, npts: int, nwf: int) -> tuple:
+    """What :func:`_reduction` returns, computed."""
+    bt_min = P.balanced(None)
+    w = np.geomspace(*W_GRID, npts)
+    errs = truncation_errors(P, orders, w=w)
+    sp, mf, rank, wts = modal_ranking(P)
+    reach = [k for k in rank if wts[k] > 1e-9 * wts.max()]
+    S = P.scaled()
+    G = frequency_response(S, w).response
+    mrows = []
+    for m in range(1, len(reach) + 1):
+        Mm = modal_truncated(sp, mf, reach[:m])
+        bt = P.balanced(Mm.nstates)
+        mrows.append((m, Mm.nstates, hinf_error(G, frequency_response(Mm, w).response),
+                      hinf_error(G, frequency_response(bt.reduced, w).response), bt.bound))
+    wf = np.geomspace(0.5, 200, nwf)
+    curves = {f"full ({S.nstates} states)": frequency_response(S, wf, output=1, input=0).magnitude}
+    for r in (2, 6):
+        curves[f"balanced, order {2 + r}"] = frequency_response(P.balanced(2 + r).reduced, wf, output=1,
+                                                                input=0).magnitude
+    for m in (1, 3):
+        curves[f"modal, {m} mode(s)"] = frequency_response(modal_truncated(sp, mf, reach[:m]), wf, output=1,
+                                                           input=0).magnitude
+    return bt_min.hsv[:bt_min.r + 2], len(bt_min.hsv), errs, (sp, mf, reach, wts), mrows, wf, curves
 
 
 # --------------------------------------------------------------------------- claims

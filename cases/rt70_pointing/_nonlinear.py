@@ -18,6 +18,7 @@ import scipy.linalg as sla
 
 from workbench import multibody as mb
 from workbench.analysis import davenport_gust
+from workbench.memo import BoundedCache
 from workbench.params import ParameterError
 
 from ._design import PointingController
@@ -144,7 +145,7 @@ def _gust_cached(key) -> np.ndarray:
     return u
 
 
-_STEP_CACHE: dict = {}
+_STEP_CACHE = BoundedCache(4)      # the wind and calm runs of one controller may differ in N
 _GENERATED: dict = {}
 
 
@@ -216,12 +217,8 @@ def simulate(plant: PointingPlant, ctrl: PointingController, wind: bool = True, 
     gap = rtv["backlash_gap"] if backlash else 0.0
     kg = rtv["gear_stiffness"]
     key = (id(plant), id(ctrl), friction, backlash, N, generated)
-    if key not in _STEP_CACHE:
-        if len(_STEP_CACHE) >= 4:             # the wind and calm runs of one controller may differ in N
-            _STEP_CACHE.pop(next(iter(_STEP_CACHE)))
-        # the plant and controller are held with their step, so their ids are not reused meanwhile
-        _STEP_CACHE[key] = (plant, ctrl, _compile(plant, ctrl, pl, gap, N, generated))
-    acc = _STEP_CACHE[key][2]
+    # the plant and controller are held with their step, so their ids are not reused meanwhile
+    acc = _STEP_CACHE.get(key, lambda: (plant, ctrl, _compile(plant, ctrl, pl, gap, N, generated)))[2]
     # initial state: tracking already (rigid ramp at rate), gear in contact, estimator on the reference
     w_s = v["sidereal_rate"]
     x0 = np.zeros(2 * n + 2 + nz)

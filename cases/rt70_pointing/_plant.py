@@ -14,6 +14,7 @@ from cases import _rt70
 from workbench import Param
 from workbench import model_reduction as ro
 from workbench import multibody as mb
+from workbench.memo import BoundedCache
 from workbench.params import param_dict, resolve_overrides
 
 __all__ = ["ARCSEC", "SRC", "OWN_PARAMS", "PointingPlant", "build_plant"]
@@ -75,8 +76,7 @@ STRUCTURE_PARAMS = [p for p in _rt70.PARAMS if p.name != "zeta_pair"]
 
 
 #: balanced truncations by (design model, order), shared by the plants of one design model
-_BT_CACHE: dict = {}
-_BT_CACHE_SIZE = 64
+_BT_CACHE = BoundedCache(64)
 
 
 @dataclass(kw_only=True)
@@ -132,14 +132,12 @@ class PointingPlant:
             The reduced model with its Hankel singular values.
         """
         if order not in self._bt:
-            key = (self.design_key, None if order is None else int(order))
-            if key not in _BT_CACHE:
+            def make() -> ro.BalancedTruncation:
                 S = self.scaled()
-                if len(_BT_CACHE) >= _BT_CACHE_SIZE:
-                    _BT_CACHE.pop(next(iter(_BT_CACHE)))
-                _BT_CACHE[key] = (ro.balanced_truncation(S.A, S.B, S.C, tol=1e-9) if order is None
-                                  else ro.balanced_truncation(S.A, S.B, S.C, order=int(order)))
-            self._bt[order] = _BT_CACHE[key]
+                return (ro.balanced_truncation(S.A, S.B, S.C, tol=1e-9) if order is None
+                        else ro.balanced_truncation(S.A, S.B, S.C, order=int(order)))
+
+            self._bt[order] = _BT_CACHE.get((self.design_key, None if order is None else int(order)), make)
         return self._bt[order]
 
     @property

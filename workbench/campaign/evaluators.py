@@ -45,6 +45,7 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
+from ..memo import BoundedCache
 from ..params import Param
 from .interrupts import interrupt_count, interrupted_since
 from .sampling import sample_seed
@@ -471,16 +472,10 @@ def _known_function(text: str):
 
     import casadi as ca
 
-    key = hashlib.sha256(text.encode()).digest()
-    f = _FUNCTIONS.get(key)
-    if f is None:
-        if len(_FUNCTIONS) >= 8:
-            _FUNCTIONS.pop(next(iter(_FUNCTIONS)))
-        f = _FUNCTIONS[key] = ca.Function.deserialize(text)
-    return f
+    return _FUNCTIONS.get(hashlib.sha256(text.encode()).digest(), lambda: ca.Function.deserialize(text))
 
 
-_FUNCTIONS: dict = {}
+_FUNCTIONS = BoundedCache(8)
 _PADDED_UP_TO = 1 << 15
 _BLOCK = 4096
 _NON_FINITE = "ValueError: non-finite state matrix or characteristic polynomial"

@@ -37,14 +37,14 @@ Kharitonov test is exact, so "stable" never rests on an unbounded rounding error
 from __future__ import annotations
 
 import itertools
-import threading
 import time
-from collections import OrderedDict, deque
+from collections import deque
 from typing import Mapping
 
 import casadi as ca
 import numpy as np
 
+from ..memo import BoundedCache
 from ..params import ParameterError, check_instance, check_integer, check_nonnegative, check_number
 from ..spectra import spectral_abscissa
 from ..symbolic.charpoly import cofactor_det
@@ -566,9 +566,7 @@ def _jw_parts(a: list[Poly]) -> tuple[Poly, Poly]:
     return (Poly(parts[0][0], nv + 1, parts[0][1], depth), Poly(parts[1][0], nv + 1, parts[1][1], depth))
 
 
-_LC_CACHE: "OrderedDict[tuple, list[tuple[str, Poly]]]" = OrderedDict()
-_LC_CACHE_SIZE = 32
-_LC_LOCK = threading.Lock()
+_LC_CACHE = BoundedCache(32)
 
 
 def _poly_key(p: Poly) -> tuple:
@@ -584,18 +582,7 @@ def _lienard_chipart_cached(a: list[Poly]) -> list[tuple[str, Poly]]:
     polynomials (and so their symbolic Hurwitz minors, the expensive part of ``prepare``) do
     not depend on the box bounds. The Polys returned are shared between calls and never
     modified."""
-    key = tuple(_poly_key(p) for p in a)
-    with _LC_LOCK:
-        hit = _LC_CACHE.get(key)
-        if hit is not None:
-            _LC_CACHE.move_to_end(key)
-            return hit
-    out = _lienard_chipart_polys(a)
-    with _LC_LOCK:
-        _LC_CACHE[key] = out
-        if len(_LC_CACHE) > _LC_CACHE_SIZE:
-            _LC_CACHE.popitem(last=False)
-    return out
+    return _LC_CACHE.get(tuple(_poly_key(p) for p in a), lambda: _lienard_chipart_polys(a))
 
 
 def _lienard_chipart_polys(a: list[Poly]) -> list[tuple[str, Poly]]:

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from ..memo import BoundedCache
 from ..plotting import axis_label, engineering_ticks
 
 from ..symbolic.evaluate import grid_eval, map_eval
@@ -33,8 +34,8 @@ __all__ = ["stability_map", "StabilityMap", "unstable_count_function", "evaluate
 INVALID = -1
 # count Functions by the serialized scaled polynomial: a second map of the same model
 # reuses the Function object, and with it the compiled kernel found by its key
-_COUNT_FUNCTIONS: dict[str, ca.Function] = {}
-_CODE_FUNCTIONS: dict[str, ca.Function] = {}
+_COUNT_FUNCTIONS = BoundedCache(64)
+_CODE_FUNCTIONS = BoundedCache(64)
 #: peak bytes per grid point of a map evaluation (grids, flat copies, outputs, counts)
 _MAP_BYTES_PER_POINT = 80
 
@@ -216,15 +217,11 @@ def unstable_count_function(rp: ReducedPoly) -> ca.Function:
         (free parameters) -> (``n_unstable``, ``degenerate``): the count and a flag where the
         count is not proven (see :func:`~workbench.stability.routh.routh_sign_changes_sx`).
     """
-    key = ca.Function("c", rp.syms, [rp.coeffs]).serialize()
-    hit = _COUNT_FUNCTIONS.get(key)
-    if hit is None:
+    def make() -> ca.Function:
         changes, bad = routh_sign_changes_sx(rp.coeffs)
-        hit = ca.Function("unstable_count", rp.syms, [changes, bad], rp.names, ["n_unstable", "degenerate"])
-        if len(_COUNT_FUNCTIONS) > 64:
-            _COUNT_FUNCTIONS.clear()
-        _COUNT_FUNCTIONS[key] = hit
-    return hit
+        return ca.Function("unstable_count", rp.syms, [changes, bad], rp.names, ["n_unstable", "degenerate"])
+
+    return _COUNT_FUNCTIONS.get(ca.Function("c", rp.syms, [rp.coeffs]).serialize(), make)
 
 
 def _count_code_function(rp: ReducedPoly) -> ca.Function:
@@ -232,15 +229,11 @@ def _count_code_function(rp: ReducedPoly) -> ca.Function:
     -1 where the point is degenerate (the same two quantities as
     :func:`unstable_count_function`, joined as ``changes - (changes + 1) * degenerate``:
     exact in floating point, the degenerate flag being 0 or 1)."""
-    key = ca.Function("c", rp.syms, [rp.coeffs]).serialize()
-    hit = _CODE_FUNCTIONS.get(key)
-    if hit is None:
+    def make() -> ca.Function:
         changes, bad = routh_sign_changes_sx(rp.coeffs)
-        hit = ca.Function("unstable_code", rp.syms, [changes - (changes + 1) * bad], rp.names, ["code"])
-        if len(_CODE_FUNCTIONS) > 64:
-            _CODE_FUNCTIONS.clear()
-        _CODE_FUNCTIONS[key] = hit
-    return hit
+        return ca.Function("unstable_code", rp.syms, [changes - (changes + 1) * bad], rp.names, ["code"])
+
+    return _CODE_FUNCTIONS.get(ca.Function("c", rp.syms, [rp.coeffs]).serialize(), make)
 
 
 def grid_counts(rp: ReducedPoly, xs: np.ndarray, ys: np.ndarray) -> tuple[np.ndarray, int, np.ndarray]:
