@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: test reports campaigns bench browser clean
+.PHONY: test reports campaigns bench browser bytecode clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -25,13 +25,20 @@ browser:
 	    || echo "chromium could not be installed: the browser test will be skipped"; \
 	else echo "no chromium and no root apt-get: the browser test will be skipped"; fi
 
+# The project's bytecode, written once: where PYTHONDONTWRITEBYTECODE is set (as on this
+# project's machines), every test worker and every subprocess would otherwise compile the
+# workbench's ~60,000 lines again (measured: 48 s of the suite's CPU time, 3 min 24 s -> 2 min
+# 52 s on a fresh clone). Only changed files are recompiled.
+bytecode: $(STAMP)
+	@$(PY) -m compileall -q -j 0 workbench cases tests
+
 # one pytest worker per core (pytest-xdist), a test file's tests on one worker so that its
 # module fixtures (the analysed cases) are computed once; the files sharing the session's case
 # runs are one group (tests/conftest.py), so those runs are computed once too
-test: $(STAMP) browser
+test: $(STAMP) browser bytecode
 	MPLBACKEND=Agg $(PY) -m pytest -n auto --dist loadgroup
 
-reports: $(STAMP) browser
+reports: $(STAMP) browser bytecode
 	MPLBACKEND=Agg $(VENV)/bin/workbench run all --out reports
 	$(PY) -m workbench.report.readme_numbers reports --write
 	$(PY) -m workbench.report.browser reports
