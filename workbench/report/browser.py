@@ -236,24 +236,25 @@ def check_pages(pages: Iterable[str | os.PathLike], screenshot_dir: str | os.Pat
     shots = Path(screenshot_dir) if screenshot_dir else None
     if shots:
         shots.mkdir(parents=True, exist_ok=True)
-    results = []
+    results: list[PageCheck] = []
     with sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=exe, args=_ARGS)
         try:
+            # one tab for every page (a new tab costs about a second; navigating replaces the
+            # page's whole state); its messages go to the check of the page being loaded
+            page = browser.new_page(viewport={"width": 1200, "height": 1400})
+            page.on("console", lambda m: results[-1].console_errors.append(m.text) if m.type == "error" else None)
+            page.on("pageerror", lambda e: results[-1].console_errors.append(str(e)))
             for page_path in pages:
                 path = Path(page_path).resolve()
                 check = PageCheck(path)
-                page = browser.new_page(viewport={"width": 1200, "height": 1400})
-                page.on("console", lambda m, c=check: c.console_errors.append(m.text) if m.type == "error" else None)
-                page.on("pageerror", lambda e, c=check: c.console_errors.append(str(e)))
+                results.append(check)
                 page.goto(path.as_uri(), wait_until="load", timeout=timeout_ms)
                 _record(check, page.evaluate(_PROBE, _greek_names()))
                 if shots:
                     name = path.parent.name if path.name == "report.html" else path.stem
                     check.screenshot = shots / f"{name}.png"
                     page.screenshot(path=str(check.screenshot), full_page=False)
-                page.close()
-                results.append(check)
         finally:
             browser.close()
     return results
