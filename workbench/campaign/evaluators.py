@@ -92,9 +92,8 @@ class BatchResult:
     ----------
     sample : numpy.ndarray
         Sample indices (int64), one per row.
-    values : numpy.ndarray or None
-        Sampled parameter values, shape (rows, len(names)); None while a worker's result
-        travels (:meth:`drop_values`).
+    values : numpy.ndarray
+        Sampled parameter values, shape (rows, len(names)).
     names : sequence of str
         The sampled parameters (columns of ``values``).
     outputs : dict of str to numpy.ndarray
@@ -112,7 +111,7 @@ class BatchResult:
     def __init__(self, sample: np.ndarray, values: np.ndarray, names: Sequence[str], outputs: Mapping[str, np.ndarray],
                  errors: Mapping[int, str], seconds: float = 0.0, cpu_seconds: float = 0.0) -> None:
         self.sample = np.asarray(sample, dtype=np.int64)
-        self.values = None if values is None else np.asarray(values, dtype=float).reshape(len(self.sample), len(names))
+        self.values = np.asarray(values, dtype=float).reshape(len(self.sample), len(names))
         self.names = list(names)
         self.outputs = {str(k): np.asarray(v, dtype=float) for k, v in outputs.items()}
         self.errors = {int(k): str(v) for k, v in errors.items()}
@@ -121,18 +120,6 @@ class BatchResult:
 
     def __len__(self) -> int:
         return int(self.sample.size)
-
-    def drop_values(self) -> "BatchResult":
-        """This batch without its sampled values (``values`` None: a worker's result, half
-        the bytes; the client, which drew them, puts them back).
-
-        Returns
-        -------
-        BatchResult
-            ``self``, changed.
-        """
-        self.values = None
-        return self
 
     @classmethod
     def join(cls, parts: Sequence["BatchResult"]) -> "BatchResult":

@@ -6,9 +6,9 @@ one takes :data:`_PILOT_SECONDS` (they are real samples, kept), then batches of 
 a second each. On a cluster the client computes nothing: the evaluator and the
 :class:`~workbench.campaign.sampling.SampleRule` are sent to every worker once
 (``scatter(broadcast=True)``: the compiled functions travel once per worker, not with each
-task), a task carries sample indices only (the worker draws their values: of the Sobol
-sequence only its batch's rows; the client draws its own copy, for the table, once the
-workers are busy), and every task is pinned to a worker (loosely: a lost worker's tasks
+task), a task carries sample indices only (the worker draws their values, of the Sobol sequence
+only its batch's rows, and returns them with the outputs: a copy of a few arrays costs
+the client less than drawing them again on the cores the workers use), and every task is pinned to a worker (loosely: a lost worker's tasks
 run elsewhere), two queued on each from the start: a probe (the same doubling, on the
 worker), which measures the time per sample there, and a second probe that takes about
 twice :data:`_PILOT_SECONDS` of work in one batch sized from that measurement, so that no
@@ -322,7 +322,7 @@ class Campaign:
                     client, owned = local_client(workers)
                     own[:0] = owned
                     stats["cluster_start_s"] = time.perf_counter() - t
-                _Scheduler(client, ev, self.rule, todo[pos:], values, batch_size, finish, stats).run()
+                _Scheduler(client, ev, self.rule, todo[pos:], batch_size, finish, stats).run()
         finally:
             bar.close()
             for o in own:
@@ -363,9 +363,8 @@ class _Scheduler:
     ones sized so that the workers are predicted to finish together; each finished one
     handed to ``finish``."""
 
-    def __init__(self, client, ev, rule, todo, values, batch_size, finish, stats) -> None:
+    def __init__(self, client, ev, rule, todo, batch_size, finish, stats) -> None:
         self.client, self.ev, self.rule, self.fixed_size = client, ev, rule, batch_size
-        self.values = values     # the client's copy (for the table), drawn once the workers are busy
         self.finish, self.stats = finish, stats
         self.pool = [todo]
         self.left = int(todo.size)
@@ -395,8 +394,6 @@ class _Scheduler:
                         self._submit(w, _probe, self._take(cap), seconds)
         for w in self.addresses:
             self._top_up(w)
-        if self.values is None:
-            self.values = self.rule.values()
         for fut in self.ac:
             res = fut.result()
             t_back = time.perf_counter()
@@ -416,7 +413,6 @@ class _Scheduler:
             if len(res):
                 if kind != "probe":
                     self.overheads.append(max(t_back - t_sent - res.seconds, 0.0))
-                res.values = self.values[res.sample]
                 self.finish(res)
             self._top_up(w)
             if self.ac.count() == 0 and self.left:    # every worker gone idle (a lost worker): any will do
@@ -553,7 +549,7 @@ def _check_condition(pending: list, df, names) -> None:
 def _run_batch(ev, rule, indices) -> BatchResult:
     """On a worker: the batch's result (its values drawn there by ``rule``), without the
     sampled values (the client has them)."""
-    return ev.run(indices, rule.values(indices)).drop_values()
+    return ev.run(indices, rule.values(indices))
 
 
 def _probe(ev, rule, indices, seconds: float):
@@ -569,7 +565,7 @@ def _probe(ev, rule, indices, seconds: float):
         res = ev.run(indices[:n], values[:n])
         t_sample = res.seconds / max(len(res), 1)
         _remember(ev, t_sample)
-        return res.drop_values(), t_sample, n
+        return res, t_sample, n
     size = 64 if getattr(ev, "batched", False) else 1
     parts, pos, warm, t_sample = [], 0, True, 0.0
     while pos < indices.size:
@@ -584,7 +580,7 @@ def _probe(ev, rule, indices, seconds: float):
         warm = False
     if not warm:
         _remember(ev, t_sample)
-    return BatchResult.join(parts).drop_values(), t_sample, pos
+    return BatchResult.join(parts), t_sample, pos
 
 
 _MEASURED = "_worker_sample_seconds"
