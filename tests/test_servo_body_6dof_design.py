@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import re
+import types
 
 import numpy as np
 import pytest
@@ -18,7 +19,8 @@ from cases.servo_body_6dof import design as sec
 
 @pytest.fixture(scope="module")
 def quick():
-    return sec.study(case.analyse(quick=True), {}, quick=True)
+    """The quick design study at the case's parameters (the study reads only the case's model)."""
+    return sec.study(types.SimpleNamespace(model=build()), {}, quick=True)
 
 
 def test_design_model_equals_the_case_model_at_tied_corners():

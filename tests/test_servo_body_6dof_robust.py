@@ -17,8 +17,9 @@ def mdl():
 
 
 @pytest.fixture(scope="module")
-def sec():
-    return rob.study(case.analyse(quick=True), {}, quick=True)
+def sec(mdl):
+    """The quick robust study at the case's parameters (the study reads only the case's model)."""
+    return rob.study(types.SimpleNamespace(model=mdl), {}, quick=True)
 
 
 def max_real(mdl, **ov):
@@ -41,16 +42,18 @@ def test_dense_sampling_inside_the_design_proof_finds_no_unstable_plant(mdl, sec
     assert ev.real.max() < 0
 
 
-def test_proven_gain_tile_has_no_unstable_plant_by_eigenvalues(mdl):
-    """One tile proven for every plant of the box (gain_tiles); 150 random (gains, plant)
-    points inside tile x box have no eigenvalue in Re s >= 0, and the tile's points are stable
-    at all 64 plant corners (the necessary check the proof must not contradict)."""
+def test_proven_gain_tile_has_no_unstable_plant_by_eigenvalues(mdl, sec):
+    """The study's tile proven for every plant of the box (gain_tiles, the one around the chosen
+    gains); 150 random (gains, plant) points inside tile x box have no eigenvalue in Re s >= 0,
+    and the tile's points are stable at all 64 plant corners (the necessary check the proof must
+    not contradict)."""
     g1, _, g2, _ = case.GAINS[3]
+    t = sec.tiles
+    proven = [(x, y) for x, y, res in t.tiles if res.verdict == "stable"]
+    assert len(proven) == 1, [res.detail for _, _, res in t.tiles]
+    tile, = proven
     v = mdl.values()
-    tile = ((0.95 * v[g1], 1.05 * v[g1]), (2.3 * v[g2], 2.5 * v[g2]))
-    t = rob.prove_tiles(mdl, 4, [tile])
-    (_, _, res), = t.tiles
-    assert res.verdict == "stable", res.detail
+    assert tile[0][0] <= v[g1] <= tile[0][1] and tile[1][0] <= v[g2] <= tile[1][1]
     assert t.corner_violations == 0 and t.points_checked == 5
     rng = np.random.default_rng(5)
     box = rob.factor_box() | {g1: tile[0], g2: tile[1]}
@@ -98,7 +101,7 @@ def test_rotational_channels_at_8Hz_flip_the_claim(mdl):
     slow = {}
     for (g1, _, g2, _), inertia in zip(case.GAINS[3:], ("Ix", "Iy", "Iz")):
         slow |= {g1: 2 * 0.7 * w * v[inertia], g2: w ** 2 * v[inertia]}
-    sec = rob.study(case.analyse(quick=True, **slow), {}, quick=True)
+    sec = rob.study(types.SimpleNamespace(model=case.build(**slow)), {}, quick=True)
     assert sec.proof.verdict == "unstable"
     assert max_real(mdl, **slow, **sec.proof.counterexample) >= 0
     assert sec.unstable_corners > 0
