@@ -1,9 +1,10 @@
 """Exact root counts against 60-digit roots (mpmath), on the hard polynomial families:
 near-axis pairs, repeated roots, split clusters, widely scaled spectra.
 
-The reference is independent of the code under test: mpmath's Durand-Kerner roots of
-the very floats passed in, at 60 digits. Only polynomials whose roots all lie off the
-imaginary axis by more than 1e-9 relative are compared (where a float verdict is meaningful), plus
+The reference is independent of the code under test: mpmath's Durand-Kerner roots of the
+very floats passed in, at 60 digits, started from numpy's float roots (from mpmath's own
+start where those do not converge). Only polynomials whose roots all lie off the imaginary
+axis by more than 1e-9 relative are compared (where a float verdict is meaningful), plus
 textbook cases with exact axis roots.
 """
 import numpy as np
