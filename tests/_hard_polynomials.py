@@ -9,6 +9,9 @@ from hypothesis import strategies as st
 from workbench import Model
 
 FAMILIES = ("random", "near_axis", "repeated", "split", "wide")
+#: the tests compare only polynomials whose roots all lie farther than this (relative) from
+#: the imaginary axis, where a float verdict is meaningful
+OFF_AXIS = 1e-9
 
 
 def _roots_for(family: str, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -102,10 +105,11 @@ _MEMO: dict = {}
 def reference(a: np.ndarray):
     """(rhp, jw, min |Re|/|r|) from 60-digit roots of the given floats, or None.
 
-    The roots are mpmath's Durand-Kerner iteration at 60 digits (400 bits more inside) with
-    its own convergence test (every root's last step below the 60-digit epsilon), started from numpy's float roots; where
-    that start does not converge in 400 steps, from mpmath's own start (a circle), and None if
-    that does not converge either. Memoised on the floats.
+    The roots are mpmath's Durand-Kerner iteration at 60 digits (400 bits more inside, at
+    most 400 steps, converged when every root's last step is below the 60-digit epsilon),
+    started from numpy's float roots. Where that start does not converge, or ends with a
+    root within OFF_AXIS of the imaginary axis, mpmath's own start (a circle) decides, and
+    None if that does not converge either. Memoised on the floats.
     """
     a = np.asarray(a, dtype=float)
     key = a.tobytes()
@@ -124,8 +128,13 @@ def _reference(a: np.ndarray, float_start: bool = True):
             return 0, 0, np.inf
         start = _float_start(a[nz:]) if float_start else None
         roots = reference_roots(coeffs, start) if start is not None else None
-        if roots is None:
-            roots = reference_roots(coeffs)
+        if roots is not None:
+            counts = _counts(roots)
+            if counts[2] > OFF_AXIS:
+                return counts
+        # no convergence, or a root on or near the axis (where the two starts may end on
+        # different sides, as a triple root at 0 does): mpmath's own start decides
+        roots = reference_roots(coeffs)
         return None if roots is None else _counts(roots)
 
 

@@ -14,7 +14,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from _hard_polynomials import affine_model, polynomials, reference
+from _hard_polynomials import OFF_AXIS, affine_model, polynomials, reference
 from workbench import Model, native, stability_map
 from workbench.symbolic import evaluate as ev
 
@@ -233,7 +233,7 @@ def test_grid_kernel_map_matches_60_digit_roots(tmp_path_factory, data):
     for i, yv in enumerate(smap.y):
         for j, xv in enumerate(smap.x):
             ref = reference(rp.coefficients(xv, yv))
-            if ref is None or ref[2] <= 1e-9:
+            if ref is None or ref[2] <= OFF_AXIS:
                 continue
             checked += 1
             assert smap.unstable[i, j] == ref[0] + ref[1], (xv, yv)

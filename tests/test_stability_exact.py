@@ -16,14 +16,14 @@ from workbench import Model, is_hurwitz, routh_table, stability_map
 from workbench.stability.routh import root_counts, routh_counts
 from workbench.stability.sturm import exact_counts
 
-from _hard_polynomials import affine_model, polynomials, reference
+from _hard_polynomials import OFF_AXIS, affine_model, polynomials, reference
 
 SETTINGS = dict(deadline=None, derandomize=True)
 
 
 def _off_axis_reference(a):
     ref = reference(a)
-    assume(ref is not None and ref[2] > 1e-9)
+    assume(ref is not None and ref[2] > OFF_AXIS)
     return ref[0], ref[1]
 
 
@@ -74,7 +74,7 @@ def test_stability_map_matches_60_digit_roots(a, seed):
     for i, yv in enumerate(smap.y):
         for j, xv in enumerate(smap.x):
             ref = reference(rp.coefficients(xv, yv))
-            if ref is None or ref[2] <= 1e-9:
+            if ref is None or ref[2] <= OFF_AXIS:
                 continue
             checked += 1
             assert smap.unstable[i, j] == ref[0] + ref[1], (xv, yv)
@@ -109,7 +109,7 @@ def test_issue_cases_clustered_near_axis_pairs():
     r += [-1, -2, -3, -4]
     a = np.poly(r).real
     ref = reference(a)
-    assert ref[2] > 1e-9
+    assert ref[2] > OFF_AXIS
     assert root_counts(a) == (ref[0], 0)
     # double pairs at Re/|r| ~ 1e-5 are stable
     a = np.poly([-1e-5 + 1j, -1e-5 - 1j] * 2).real
