@@ -74,12 +74,17 @@ def _every_design_meets_its_margin(monkeypatch):
 
 # ------------------------------------------------------------- independent reference routes
 def _abcd(mu, f, z):
-    """State matrices of the absorber, built directly (x = [x1, x2, x1', x2'])."""
+    """State matrices of the absorber, built directly (x = [x1, x2, x1', x2']); for arrays f, z
+    (one shape) A is a stack of matrices, one per point."""
+    f, z = np.asarray(f, dtype=float), np.asarray(z, dtype=float)
     k2, c2 = mu * f ** 2, 2 * z * mu * f
     Minv = np.diag([1.0, 1.0 / mu])
-    K = np.array([[1 + k2, -k2], [-k2, k2]])
-    C = np.array([[c2, -c2], [-c2, c2]])
-    A = np.block([[np.zeros((2, 2)), np.eye(2)], [-Minv @ K, -Minv @ C]])
+    K = np.stack([np.stack([1 + k2, -k2], -1), np.stack([-k2, k2], -1)], -2)
+    C = np.stack([np.stack([c2, -c2], -1), np.stack([-c2, c2], -1)], -2)
+    A = np.zeros(k2.shape + (4, 4))
+    A[..., :2, 2:] = np.eye(2)
+    A[..., 2:, :2] = -Minv @ K
+    A[..., 2:, 2:] = -Minv @ C
     B = np.array([[0.0], [0.0], [1.0], [0.0]])
     Cy = np.array([[1.0, 0.0, 0.0, 0.0]])
     return A, B, Cy
@@ -145,15 +150,14 @@ def test_grid_agrees_with_margin_constrained_optimum():
     assert res.success, res.status
     fs, zs = np.linspace(0.75, 0.95, 201), np.linspace(0.15, 0.35, 201)
     F, Z = np.meshgrid(fs, zs, indexing="ij")
-    mats = [_abcd(mu, f, z) for f, z in zip(F.ravel(), Z.ravel())]
-    A = np.stack([m[0] for m in mats])
+    A, B, _ = _abcd(mu, F.ravel(), Z.ravel())
     abscissa = np.linalg.eigvals(A).real.max(axis=1)
     n = 4
     I = np.eye(n)
     L = np.einsum("ij,bkl->bikjl", I, A).reshape(-1, n * n, n * n) + \
         np.einsum("bij,kl->bikjl", A, I).reshape(-1, n * n, n * n)
-    BB = (mats[0][1] @ mats[0][1].T).ravel()
-    P = np.linalg.solve(L, np.broadcast_to(-BB, (len(mats), n * n))[..., None])[..., 0].reshape(-1, n, n)
+    BB = (B @ B.T).ravel()
+    P = np.linalg.solve(L, np.broadcast_to(-BB, (len(A), n * n))[..., None])[..., 0].reshape(-1, n, n)
     J = np.sqrt(P[:, 0, 0])
     J[abscissa > -margin] = np.inf
     k = int(np.argmin(J))

@@ -27,9 +27,11 @@ def quick():
 
 
 @pytest.fixture(scope="module")
-def optimum():
-    """The nominal (K1, K0) optimum (:func:`sec.optimum`), solved once for the tests that check it."""
-    return sec.optimum(build())
+def optimum(quick):
+    """The nominal (K1, K0) optimum: :func:`sec.optimum` of the case's nominal model, which the
+    quick study has solved (its model is ``build()``'s, checked here)."""
+    assert quick.model.values() == build().values()
+    return quick.results["(K1, K0), nominal"]
 
 
 def test_optimum_is_feasible_by_eigenvalues(optimum):
