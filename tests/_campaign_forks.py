@@ -10,10 +10,13 @@ forked from this server starts in milliseconds, so a test can interrupt and kill
         rc = fs.wait(pid, timeout=60)       # the exit code, or None if it had to be killed
 
 ``fs.call("slow_chunked_map", {"out": ...}, log=...)`` forks a child running a function of
-this file instead (a chunked stability map that is slow to write its parts, to be killed).
+this file instead (a chunked stability map that is slow to write its parts, to be killed);
+``fs.call("run_script", {"path": ..., "argv": [...]}, log=...)`` one running a script file as
+``python PATH ARGV...`` would (as ``__main__``), without the interpreter's start and imports.
+``ForkServer()`` without a package serves scripts and functions only.
 
-The server runs this file: ``python _campaign_forks.py PKG_ROOT PKG``; it reads one JSON
-command per line on stdin and answers one JSON line on stdout.
+The server runs this file: ``python _campaign_forks.py PKG_ROOT PKG`` (or without arguments);
+it reads one JSON command per line on stdin and answers one JSON line on stdout.
 """
 from __future__ import annotations
 
@@ -31,12 +34,13 @@ ROOT = Path(__file__).resolve().parents[1]
 class ForkServer:
     """Client side: start the server process, send it commands, stop it on exit."""
 
-    def __init__(self, pkg_root: Path, pkg: str, timeout: float = 300.0) -> None:
+    def __init__(self, pkg_root: Path | None = None, pkg: str | None = None, timeout: float = 300.0) -> None:
         env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]),
                "MPLBACKEND": "Agg", "WORKBENCH_PROGRESS": "0"}
-        self.proc = subprocess.Popen([sys.executable, __file__, str(pkg_root), pkg], stdin=subprocess.PIPE,
+        args = [str(pkg_root), pkg] if pkg is not None else []
+        self.proc = subprocess.Popen([sys.executable, __file__, *args], stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
-                                     cwd=str(pkg_root))
+                                     cwd=str(pkg_root or ROOT))
         self._ask_timeout = timeout
         reply = self._read()
         assert "ready" in reply, reply
@@ -106,12 +110,28 @@ def slow_chunked_map(out: str, delay: float = 0.0, resume: bool = False) -> int:
     return 0
 
 
-_CALLABLE = {"slow_chunked_map": slow_chunked_map}
+def run_script(path: str, argv: list[str], cwd: str | None = None) -> int:
+    """The script at ``path`` run as ``__main__`` with ``sys.argv = [path, *argv]`` (in
+    ``cwd`` if given), as ``python PATH ARGV...`` runs it; its ``sys.exit`` code, 0 if none."""
+    import runpy
+
+    if cwd is not None:
+        os.chdir(cwd)
+    sys.argv = [path, *argv]
+    try:
+        runpy.run_path(path, run_name="__main__")
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    return 0
+
+
+_CALLABLE = {"slow_chunked_map": slow_chunked_map, "run_script": run_script}
 
 
 # ---------------------------------------------------------------------- the server
-def _serve(pkg_root: str, pkg: str) -> None:
-    sys.path.insert(0, pkg_root)
+def _serve(pkg_root: str | None = None, pkg: str | None = None) -> None:
+    if pkg_root is not None:
+        sys.path.insert(0, pkg_root)
     sys.path.insert(0, str(ROOT / "tests"))
     import matplotlib
 
@@ -125,9 +145,12 @@ def _serve(pkg_root: str, pkg: str) -> None:
     import workbench.cli.campaign  # noqa: F401
     from workbench import cli, registry
 
-    registry.CASES_PACKAGE = pkg
-    for name in registry.case_names():
-        registry.load_case(name)
+    import workbench.report  # noqa: F401
+
+    if pkg is not None:
+        registry.CASES_PACKAGE = pkg
+        for name in registry.case_names():
+            registry.load_case(name)
     print(json.dumps({"ready": os.getpid()}), flush=True)
     for line in sys.stdin:
         cmd = json.loads(line)
@@ -194,4 +217,4 @@ def _wait(pid: int, timeout: float) -> int | None:
 
 
 if __name__ == "__main__":
-    _serve(sys.argv[1], sys.argv[2])
+    _serve(*sys.argv[1:3])

@@ -1,4 +1,9 @@
-"""The case folder under faults: SIGKILL mid-run and mid-swap, concurrent runs, stale folders, permissions."""
+"""The case folder under faults: SIGKILL mid-run and mid-swap, concurrent runs, stale folders, permissions.
+
+The runs that are killed, interrupted or run side by side are real processes running the
+driver script, forked from one server that imported the workbench once (``_campaign_forks.py``).
+"""
+import itertools
 import json
 import os
 import signal
@@ -8,14 +13,48 @@ import time
 
 import pytest
 
-from _fake_cases import DRIVER, ROOT, SLOW_BODY, body_case, case_module, write_cases
+from _campaign_forks import ForkServer
+from _fake_cases import DRIVER, SLOW_BODY, body_case, case_module, write_cases
 from workbench.report import runner, run_case
 
-posix_only = pytest.mark.skipif(os.name != "posix", reason="SIGKILL and flock are POSIX")
+posix_only = pytest.mark.skipif(os.name != "posix", reason="SIGKILL, fork and flock are POSIX")
+
+
+@pytest.fixture(scope="module")
+def forks():
+    if os.name != "posix":
+        pytest.skip("fork")
+    with ForkServer() as fs:
+        yield fs
+
+
+class Run:
+    """A driver run forked by the server: its pid, signals, exit code and stderr (its log)."""
+
+    _count = itertools.count()
+
+    def __init__(self, forks: ForkServer, driver, argv: list[str], env: dict, cwd) -> None:
+        self.forks, self.rc = forks, None
+        self.log = driver.parent / f"run-{next(self._count)}.log"
+        self.pid = forks.call("run_script", {"path": str(driver), "argv": argv, "cwd": str(cwd)}, log=self.log,
+                              env=env)
+
+    def send_signal(self, sig: int) -> None:
+        self.forks.signal(self.pid, sig)
+
+    def wait(self, timeout: float) -> int | None:
+        """The exit code (negative: killed by that signal); None if it ran past ``timeout``
+        seconds (then it is killed)."""
+        if self.rc is None:
+            self.rc = self.forks.wait(self.pid, timeout=timeout)
+        return self.rc
+
+    def stderr(self) -> str:
+        return self.log.read_text()
 
 
 @pytest.fixture
-def slow(tmp_path):
+def slow(tmp_path, forks):
     """(launch, out): launch(tag, **env) starts the CLI on the fake 'slow' case into ``out``."""
     pkgs = tmp_path / "pkgs"
     pkg = write_cases(pkgs, {"slow": body_case("slow", SLOW_BODY)})
@@ -24,10 +63,8 @@ def slow(tmp_path):
     out = tmp_path / "reports"
 
     def launch(tag, **env):
-        e = dict(os.environ, PYTHONPATH=str(ROOT), FAKE_TAG=tag, MPLBACKEND="Agg",
-                 **{k: str(v) for k, v in env.items()})
-        return subprocess.Popen([sys.executable, str(driver), str(pkgs), pkg, "run", "slow", "--out", str(out)],
-                                env=e, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        e = dict(FAKE_TAG=tag, **{k: str(v) for k, v in env.items()})
+        return Run(forks, driver, [str(pkgs), pkg, "run", "slow", "--out", str(out)], e, tmp_path)
 
     return launch, out
 
@@ -47,13 +84,11 @@ def wait_for(pred, timeout=PATIENCE):
 
 def finish(proc, timeout=PATIENCE):
     """Wait for the process's end; on a timeout it is killed (no stray process) and the test fails."""
-    try:
-        out, err = proc.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        out, err = proc.communicate()
-        raise AssertionError(f"the command did not end within {timeout:g} s; stderr: {err[-2000:]}") from None
-    return proc.returncode, err
+    rc = proc.wait(timeout)
+    err = proc.stderr()
+    if rc is None:
+        raise AssertionError(f"the command did not end within {timeout:g} s; stderr: {err[-2000:]}")
+    return rc, err
 
 
 def visible_tag(out):
@@ -75,7 +110,7 @@ def test_sigkill_mid_run_then_rerun(slow, tmp_path):
     wait_for(lambda: list(tmp_path.glob("started.*")))
     assert any(n.startswith(".slow.run-") for n in hidden(out))  # mid-run: the temporary folder
     p.send_signal(signal.SIGKILL)
-    p.wait()
+    assert p.wait(60) == -signal.SIGKILL
     assert visible_tag(out) == "first"  # the previous report is untouched and complete
     assert hidden(out)  # the killed run's folder is left behind ...
     assert finish(launch("rerun"))[0] == 0
