@@ -21,6 +21,10 @@ workers (every thread of their processes) and of this process during the cluster
 speed-up the same runs give on idle cores: serial CPU / max(workers' CPU / workers, all
 the cluster's CPU / cores); when other jobs share the cores the measured wall-time ratio
 is lower (the processes of one session share one scheduling group), the estimate is not.
+"ceiling" is the cores' own parallel capacity in that round, as the workers see it: the same
+fixed pure-Python work timed on one worker alone, then on every worker at once (workers x
+alone / together); an ideal campaign reaches it, and on a machine whose cores are shared
+with other machines it is below the number of workers.
 
     python benchmarks/campaign.py [N_STABILITY] [N_CLOSED_LOOP] [WORKERS] [ROUNDS]   (defaults 1e5, 200, cores, 5)
 """
@@ -93,7 +97,28 @@ def _worker_cpu(client) -> float:
     return sum(client.run(time.process_time).values())
 
 
-def _row(label, n, serial, cluster, res, workers, cpu):
+def _spin(n: int = 8_000_000) -> float:
+    """A fixed amount of pure-Python work (no memory traffic); returns its wall time [s]."""
+    t = time.perf_counter()
+    s = 0
+    for i in range(n):
+        s += i
+    return time.perf_counter() - t
+
+
+def _ceiling(client) -> float:
+    """The cores' own parallel capacity as the workers see it now: (workers) x the time of a
+    fixed work on one worker alone / the time of the same work on every worker at once. An
+    ideal campaign reaches it; where the machine's cores are shared it is below the number
+    of workers."""
+    addrs = sorted(client.scheduler_info()["workers"])
+    alone = client.submit(_spin, pure=False, workers=[addrs[0]]).result()
+    t = time.perf_counter()
+    client.gather([client.submit(_spin, pure=False, workers=[a]) for a in addrs])
+    return len(addrs) * alone / (time.perf_counter() - t)
+
+
+def _row(label, n, serial, cluster, res, workers, cpu, ceiling):
     st = res.stats
     over = (workers * cluster - serial) / n
     sizes = f"{st.get('batch_size') or 0}..{st.get('batch_size_min') or st.get('batch_size') or 0}"
@@ -102,7 +127,8 @@ def _row(label, n, serial, cluster, res, workers, cpu):
     idle = cpu["serial"] / max(cpu["workers"] / workers, (cpu["workers"] + cpu["client"]) / cores)
     print(f"{label:<30} {n:>7d} {serial:>9.3f} {cluster:>9.3f} {serial / cluster:>8.2f}x {sizes:>13} "
           f"{1e3 * (st.get('task_overhead_s') or 0):>8.2f} {1e6 * over:>10.1f} {1e6 * cpu['serial'] / n:>8.2f} "
-          f"{1e6 * cpu['workers'] / n:>8.2f} {1e6 * cpu['client'] / n:>8.2f} {idle:>8.2f}x  load {os.getloadavg()[0]:.1f}")
+          f"{1e6 * cpu['workers'] / n:>8.2f} {1e6 * cpu['client'] / n:>8.2f} {idle:>8.2f}x {ceiling:>8.2f}x  "
+          f"load {os.getloadavg()[0]:.1f}")
     return serial / cluster, idle
 
 
@@ -111,7 +137,7 @@ def _rounds(label, camp, client, n, workers, rounds):
     must be equal; each round's row printed; the ratios and the last results returned."""
     import pandas as pd
 
-    ratios, estimates = [], []
+    ratios, estimates, ceilings = [], [], []
     for r in range(rounds):
         order = ("serial", "cluster") if r % 2 == 0 else ("cluster", "serial")
         times, res, cpu = {}, {}, {}
@@ -124,10 +150,12 @@ def _rounds(label, camp, client, n, workers, rounds):
             else:
                 cpu["client"], cpu["workers"] = time.process_time() - c, _worker_cpu(client) - w
         pd.testing.assert_frame_equal(res["serial"].table, res["cluster"].table)
-        ratio, idle = _row(f"{label} #{r + 1}", n, times["serial"], times["cluster"], res["cluster"], workers, cpu)
+        ceilings.append(_ceiling(client))
+        ratio, idle = _row(f"{label} #{r + 1}", n, times["serial"], times["cluster"], res["cluster"], workers, cpu,
+                           ceilings[-1])
         ratios.append(ratio)
         estimates.append(idle)
-    return ratios, estimates, res["serial"]
+    return ratios, estimates, ceilings, res["serial"]
 
 
 def main(n_stab: int = 100_000, n_cl: int = 200, workers: int | None = None, rounds: int = 5) -> None:
@@ -142,25 +170,28 @@ def main(n_stab: int = 100_000, n_cl: int = 200, workers: int | None = None, rou
     print(f"LocalCluster: {workers} single-threaded worker processes, started in {start:.2f} s "
           f"(not in the times below); {os.cpu_count()} cores")
     print(f"{'campaign':<30} {'N':>7} {'serial s':>9} {'cluster s':>9} {'speed-up':>9} {'batches':>13} "
-          f"{'task ms':>8} {'us/sample':>10} {'CPU us/sample: serial, workers, client':>26} {'idle est.':>9}")
+          f"{'task ms':>8} {'us/sample':>10} {'CPU us/sample: serial, workers, client':>26} {'idle est.':>9} "
+          f"{'ceiling':>9}")
     try:
         tol = {n: uniform(rel=0.1) for n in ("m1", "m2", "m3", "c1", "c2", "c3", "Bl", "L", "R", "K1")}
         camp = Campaign(ei.build(), tol, samples=n_stab, seed=1)   # the Model: vectorised stability (the case's own CAMPAIGN evaluator is per sample)
         camp.evaluator()                      # build the compiled function once, outside the timing
         camp.run(client=client, batch_size=max(1, n_stab // (4 * workers)))   # the workers receive it once before
-        stab, stab_idle, rs = _rounds("stability checks (7 states)", camp, client, n_stab, workers, rounds)
+        stab, stab_idle, stab_ceil, rs = _rounds("stability checks (7 states)", camp, client, n_stab, workers, rounds)
 
         tol = {n: uniform(rel=0.1) for n in ("m1", "m2", "k1", "k2")}
         camp = Campaign(closed_loop_rms, tol, samples=n_cl, seed=2, params=NOMINAL)
-        loop, loop_idle, rs2 = _rounds("closed-loop LQR (1e4 steps)", camp, client, n_cl, workers,
+        loop, loop_idle, loop_ceil, rs2 = _rounds("closed-loop LQR (1e4 steps)", camp, client, n_cl, workers,
                                        max(1, min(rounds, 2)))
     finally:
         for o in owned:
             o.close()
-    for label, ratios, idle in (("stability checks", stab, stab_idle), ("closed-loop LQR runs", loop, loop_idle)):
+    for label, ratios, idle, ceil in (("stability checks", stab, stab_idle, stab_ceil),
+                                      ("closed-loop LQR runs", loop, loop_idle, loop_ceil)):
         print(f"speed-up {label}: median {np.median(ratios):.2f}x over {len(ratios)} rounds "
               f"(min {min(ratios):.2f}x, max {max(ratios):.2f}x); from the CPU times, on idle cores: "
-              f"median {np.median(idle):.2f}x")
+              f"median {np.median(idle):.2f}x; the cores' own ceiling in those rounds: median "
+              f"{np.median(ceil):.2f}x (min {min(ceil):.2f}x, max {max(ceil):.2f}x)")
     print(f"tables equal (serial vs cluster): yes; stability yield {rs.yield_('stable')}; "
           f"closed loop: rms_x1 median {rs2.quantiles('rms_x1')['q50']:.3g} m, yield {rs2.yield_('stable')}")
 
