@@ -56,7 +56,8 @@ def mdl():
 
 @pytest.fixture(scope="module")
 def results():
-    return case.analyse()
+    # the section reads the model and the K1 operating point, the same in a quick analysis
+    return case.analyse(quick=True)
 
 
 @pytest.fixture(scope="module")

@@ -23,7 +23,8 @@ def _peak_and_abscissa(mdl, n=6000, **vals):
 
 @pytest.fixture(scope="module")
 def quick():
-    return sec.study(case.analyse(), {}, quick=True)
+    # the section reads the model and the K1 operating point, the same in a quick analysis
+    return sec.study(case.analyse(quick=True), {}, quick=True)
 
 
 @pytest.fixture(scope="module")

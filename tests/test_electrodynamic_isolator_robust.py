@@ -18,7 +18,7 @@ def mdl():
 @pytest.fixture(scope="module")
 def sec(mdl):
     # the section reads only the design section's ``gains`` (its nominal (K1, K0) optimum)
-    return rb.study(case.analyse(), {"design": types.SimpleNamespace(gains=design.optimum(mdl))}, quick=True)
+    return rb.study(case.analyse(quick=True), {"design": types.SimpleNamespace(gains=design.optimum(mdl))}, quick=True)
 
 
 def max_real(mdl, **ov):
