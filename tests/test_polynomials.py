@@ -92,6 +92,35 @@ def test_fixed_values_inside_a_function_fold_into_bounded_constants():
         sx_to_poly(ca.sqrt(z), [z])
 
 
+def test_a_large_product_formed_with_arrays_is_the_loops_to_the_bit(monkeypatch):
+    """Products of many terms are formed with arrays: the same terms and magnitudes as the
+    plain loop, bit for bit and in the same order (so later sums add in the same order), on
+    random sparse polynomials of 1 to 6 variables with cancelling and repeated keys."""
+    import workbench.symbolic.polynomials as P
+
+    rng = np.random.default_rng(3)
+
+    def poly(nvars, n):
+        keys = {tuple(int(e) for e in rng.integers(0, 4, nvars)) for _ in range(n)}
+        terms = {k: float(rng.choice([1.0, -1.0, 1 / 3, -1 / 3, 0.1]) * 10.0 ** rng.integers(-3, 4)) for k in keys}
+        cancelled = list(keys)[: len(keys) // 5]                 # stored magnitude, no coefficient
+        terms = {k: v for k, v in terms.items() if k not in cancelled}
+        return P.Poly._raw(terms, {k: abs(terms.get(k, 0.5)) for k in keys}, nvars, 2)
+
+    def bits(d):
+        return list(d), np.array(list(d.values()), dtype=float).view(np.int64).tolist()
+
+    for _ in range(60):
+        nvars = int(rng.integers(1, 7))
+        a, b = poly(nvars, int(rng.integers(10, 60))), poly(nvars, int(rng.integers(10, 60)))
+        monkeypatch.setattr(P, "_VECTOR_PRODUCT", 0)
+        fast = a * b
+        monkeypatch.setattr(P, "_VECTOR_PRODUCT", 10 ** 9)
+        loop = a * b
+        assert bits(fast.terms) == bits(loop.terms) and bits(fast.mag) == bits(loop.mag)
+        assert fast.depth == loop.depth and fast.nvars == loop.nvars
+
+
 def test_poly_keeps_cancelled_terms_for_its_bound_but_not_among_its_terms():
     """x (1/3 + 1/3 - 2/3): the coefficient cancels to 0 in floating point but its exact value
     (with the float constants exact) need not: its magnitude stays for the error bound."""

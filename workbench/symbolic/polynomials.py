@@ -227,15 +227,18 @@ class Poly:
         return self + (-o)
 
     def __mul__(self, o: "Poly") -> "Poly":
-        t: dict = {}
-        m: dict = {}
-        ot, st = o.terms, self.terms
-        for k1, m1 in self.mag.items():
-            v1 = st.get(k1, 0.0)
-            for k2, m2 in o.mag.items():
-                k = tuple(a + b for a, b in zip(k1, k2))
-                t[k] = t.get(k, 0.0) + v1 * ot.get(k2, 0.0)
-                m[k] = m.get(k, 0.0) + m1 * m2
+        tm = _product_arrays(self, o) if len(self.mag) * len(o.mag) >= _VECTOR_PRODUCT else None
+        if tm is not None:
+            t, m = tm
+        else:
+            t, m = {}, {}
+            ot, st = o.terms, self.terms
+            for k1, m1 in self.mag.items():
+                v1 = st.get(k1, 0.0)
+                for k2, m2 in o.mag.items():
+                    k = tuple(a + b for a, b in zip(k1, k2))
+                    t[k] = t.get(k, 0.0) + v1 * ot.get(k2, 0.0)
+                    m[k] = m.get(k, 0.0) + m1 * m2
         # one rounding for the product, at most min(#terms) - 1 for the accumulation
         acc = max(min(len(self.mag), len(o.mag)), 1)
         return Poly._raw({k: v for k, v in t.items() if v != 0}, m, self.nvars, self.depth + o.depth + acc)
@@ -879,3 +882,41 @@ def _column(v, name: str) -> list:
             raise ValueError(f"compare_terms: {name} must be a vector, got shape {v.shape}")
         return [v[k] for k in range(v.numel())]
     return [ca.SX(x) for x in v]
+
+
+#: term pairs from which a product of Poly is formed with arrays (below: the plain loop is faster)
+_VECTOR_PRODUCT = 256
+
+
+def _product_arrays(p: Poly, q: Poly) -> tuple[dict, dict] | None:
+    """The terms and magnitudes of ``p * q`` as :meth:`Poly.__mul__`'s loop forms them: every
+    pair of terms in the loop's order (``p``'s terms outer), each sum accumulated in that order
+    (``np.add.at`` adds one pair after another), the keys in the order they first occur, so
+    that the result is the loop's to the bit. None where the exponents are too large for an
+    integer code of a key (the loop then)."""
+    k1, k2 = np.array(list(p.mag), dtype=np.int64), np.array(list(q.mag), dtype=np.int64)
+    keys = (k1[:, None, :] + k2[None, :, :]).reshape(-1, p.nvars)
+    radix = keys.max(axis=0) + 1
+    if float(np.prod(radix.astype(float))) >= 2.0 ** 62:
+        return None
+    weights = np.concatenate([[1], np.cumprod(radix[:0:-1])])[::-1]
+    codes = keys @ weights
+    _, first, inverse = np.unique(codes, return_index=True, return_inverse=True)
+    order = np.argsort(first, kind="stable")          # the keys in the order they first occur
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+    slot = rank[inverse.ravel()]
+    vals, mags = _outer(p.terms, p.mag, q.terms, q.mag)
+    tv, mv = np.zeros(order.size), np.zeros(order.size)
+    np.add.at(tv, slot, vals)
+    np.add.at(mv, slot, mags)
+    out_keys = [tuple(r) for r in keys[first[order]].tolist()]
+    return dict(zip(out_keys, tv.tolist())), dict(zip(out_keys, mv.tolist()))
+
+
+def _outer(pt: dict, pm: dict, qt: dict, qm: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Products of every pair of coefficients and of magnitudes, ``p``'s terms outer (raveled)."""
+    v1 = np.array([pt.get(k, 0.0) for k in pm], dtype=float)
+    v2 = np.array([qt.get(k, 0.0) for k in qm], dtype=float)
+    m1, m2 = np.array(list(pm.values()), dtype=float), np.array(list(qm.values()), dtype=float)
+    return np.multiply.outer(v1, v2).ravel(), np.multiply.outer(m1, m2).ravel()
