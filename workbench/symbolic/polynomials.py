@@ -196,7 +196,7 @@ class Poly:
         """
         if not self.mag:
             return (0,) * self.nvars
-        return tuple(max(k[i] for k in self.mag) for i in range(self.nvars))
+        return tuple(map(max, zip(*self.mag)))
 
     def error_bound(self) -> float:
         """The rounding bound of the coefficients.
