@@ -1,10 +1,10 @@
 """The Dask cluster of a campaign or a chunked map: a LocalCluster started for the run, or a
 scheduler at an address, used as it is.
 
-A LocalCluster's worker processes are started by ``multiprocessing``'s *forkserver* or
-*spawn*, both of which import the parent's ``__main__`` again in every child: a script that
-starts a campaign without ``if __name__ == "__main__":`` would start it again in each
-worker, and Dask reports "RuntimeError: Nanny failed to start". :func:`local_client` starts the workers with
+A LocalCluster's worker processes are started by ``multiprocessing``'s *spawn*, which
+imports the parent's ``__main__`` again in every child: a script that starts a campaign
+without ``if __name__ == "__main__":`` would start it again in each worker, and Dask
+reports "RuntimeError: Nanny failed to start". :func:`local_client` starts the workers with
 ``__main__`` hidden from them (its ``__file__`` and ``__spec__`` set aside while the
 processes start), so they import the workbench, not the script; functions the script
 defines still reach them (Dask sends functions of ``__main__`` by value). Where another
