@@ -13,13 +13,6 @@ nested run with one line that says what happened. The workers get one thread eac
 numpy's and OpenMP's thread counts of one (Dask's settings), glibc's default allocator,
 and this process's environment is left as it was (Dask's nannies write their workers'
 variables into it, which would make this process's own OpenMP kernels single-threaded).
-
-Where the system has ``forkserver``, the workers are forked from a server process that
-imported Dask and the workbench's campaign and stability code once (started by the first
-LocalCluster of this process, with the workers' environment): a worker starts in a fraction
-of a second instead of importing them afresh, and later clusters of the same process reuse
-the server. A server someone else started (its imports and environment unknown) is not
-used: the workers are then spawned.
 """
 from __future__ import annotations
 
@@ -119,9 +112,7 @@ def local_client(workers: int | None = None):
     try:
         # one BLAS / OpenMP thread per worker whatever this process has (its workers inherit it)
         os.environ.update({v: "1" for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")})
-        with _main_hidden():
-            method = _start_method()
-        with dask.config.set({**_LOCAL_CONFIG, "distributed.worker.multiprocessing-method": method}), _main_hidden():
+        with dask.config.set(_LOCAL_CONFIG), _main_hidden():
             cluster = LocalCluster(n_workers=n, processes=True, threads_per_worker=1, dashboard_address=None,
                                    silence_logs=40)
     finally:
@@ -157,39 +148,6 @@ _LOCAL_CONFIG = {
     "distributed.admin.system-monitor.interval": "2s",
     "distributed.admin.system-monitor.disk": False,
 }
-
-
-# what the forkserver imports once for every worker (what a campaign's batch needs there)
-_PRELOAD = ("distributed", "workbench.campaign", "workbench.stability", "workbench.symbolic")
-_forkserver_pid: int | None = None      # the server this module started
-
-
-def _start_method() -> str:
-    """``"forkserver"`` with this module's server running (started now if there is none), or
-    ``"spawn"`` where the system has no forkserver or another's server runs.
-
-    Called with the workers' environment in place and ``__main__`` hidden: the server keeps
-    both for every worker it forks (its ``PYTHONHASHSEED`` too, so that they hash alike).
-    """
-    global _forkserver_pid
-    from multiprocessing import forkserver
-
-    if "forkserver" not in multiprocessing.get_all_start_methods():
-        return "spawn"
-    server = getattr(forkserver, "_forkserver", None)
-    running = getattr(server, "_forkserver_pid", "unknown")
-    if running is not None and running != _forkserver_pid:
-        return "spawn"
-    if running is None:
-        forkserver.set_forkserver_preload(list(_PRELOAD))
-    environ = dict(os.environ)
-    os.environ.setdefault("PYTHONHASHSEED", "6640")     # Dask's nannies' value for spawned workers
-    try:
-        forkserver.ensure_running()     # a dead server is started again
-    finally:
-        _restore_environ(environ)
-    _forkserver_pid = server._forkserver_pid
-    return "forkserver"
 
 
 def connect(address: str):
