@@ -115,6 +115,24 @@ def test_the_browser_check_finds_each_defect_on_a_small_page(tmp_path):
         assert name == "clean" or len(others) == 1 + (name == "claim_link"), (name, check.problems())
 
 
+def test_a_late_error_is_the_page_s_own_not_the_next_one_s(tmp_path):
+    """Pages share one tab: an error a page raises some time after it loaded is never
+    recorded on the clean page checked next (whatever the delay), and is recorded on its
+    own page when it arrives while that page is checked."""
+    _need_browser()
+    clean = _pages(tmp_path)["clean"]
+    pages = []
+    for ms in (0, 10, 20, 40, 80, 160):
+        late = tmp_path / f"late{ms}.html"
+        late.write_text("<!doctype html><html><head><meta charset='utf-8'></head><body><p>late</p><script>"
+                        "window.addEventListener('load', () => setTimeout(() => { console.error('late error');"
+                        f" throw new Error('late pageerror'); }}, {ms}));</script></body></html>", encoding="utf-8")
+        pages += [late, clean]
+    checks = check_pages(pages)
+    assert all(c.console_errors == [] and c.ok for c in checks[1::2]), [c.problems() for c in checks[1::2]]
+    assert any("late error" in e for e in checks[0].console_errors) and not checks[0].ok
+
+
 def test_a_users_report_passes_the_browser_check(tmp_path):
     _need_browser()
     rep = Report("mine", tmp_path / "own", intro="A model with $\\xi$ and $\\varphi_x$.")

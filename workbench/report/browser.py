@@ -241,7 +241,8 @@ def check_pages(pages: Iterable[str | os.PathLike], screenshot_dir: str | os.Pat
         browser = pw.chromium.launch(executable_path=exe, args=_ARGS)
         try:
             # one tab for every page (a new tab costs about a second; navigating replaces the
-            # page's whole state); its messages go to the check of the page being loaded
+            # page's whole state); its messages go to the check of the page being loaded, and
+            # a blank page after each takes in the messages still on their way from it
             page = browser.new_page(viewport={"width": 1200, "height": 1400})
             page.on("console", lambda m: results[-1].console_errors.append(m.text) if m.type == "error" else None)
             page.on("pageerror", lambda e: results[-1].console_errors.append(str(e)))
@@ -255,6 +256,7 @@ def check_pages(pages: Iterable[str | os.PathLike], screenshot_dir: str | os.Pat
                     name = path.parent.name if path.name == "report.html" else path.stem
                     check.screenshot = shots / f"{name}.png"
                     page.screenshot(path=str(check.screenshot), full_page=False)
+                page.goto("about:blank")
         finally:
             browser.close()
     return results
