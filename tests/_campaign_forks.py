@@ -112,8 +112,12 @@ def slow_chunked_map(out: str, delay: float = 0.0, resume: bool = False) -> int:
 
 def run_script(path: str, argv: list[str], cwd: str | None = None) -> int:
     """The script at ``path`` run as ``__main__`` with ``sys.argv = [path, *argv]`` (in
-    ``cwd`` if given), as ``python PATH ARGV...`` runs it; its ``sys.exit`` code, 0 if none."""
+    ``cwd`` if given), ending as ``python PATH ARGV...`` ends: its ``sys.exit`` code (a
+    message printed, code 1), 0 if none; an exception that escapes it printed, code 1; a
+    KeyboardInterrupt that escapes it kills the process by SIGINT (exit code -2), as Python
+    does."""
     import runpy
+    import traceback
 
     if cwd is not None:
         os.chdir(cwd)
@@ -121,7 +125,18 @@ def run_script(path: str, argv: list[str], cwd: str | None = None) -> int:
     try:
         runpy.run_path(path, run_name="__main__")
     except SystemExit as exc:
-        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+        if exc.code is None or isinstance(exc.code, int):
+            return exc.code or 0
+        print(exc.code, file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        traceback.print_exc()
+        sys.stderr.flush()
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+        os.kill(os.getpid(), signal.SIGINT)     # with the default action: the process ends here
+    except BaseException:
+        traceback.print_exc()
+        return 1
     return 0
 
 
