@@ -108,14 +108,14 @@ def _spin(n: int = 8_000_000) -> float:
 
 def _ceiling(client) -> float:
     """The cores' own parallel capacity as the workers see it now: (workers) x the time of a
-    fixed work on one worker alone / the time of the same work on every worker at once. An
+    fixed work on one worker alone / the longest time of the same work on every worker at
+    once (each timed where it runs). An
     ideal campaign reaches it; where the machine's cores are shared it is below the number
     of workers."""
     addrs = sorted(client.scheduler_info()["workers"])
     alone = client.submit(_spin, pure=False, workers=[addrs[0]]).result()
-    t = time.perf_counter()
-    client.gather([client.submit(_spin, pure=False, workers=[a]) for a in addrs])
-    return len(addrs) * alone / (time.perf_counter() - t)
+    together = client.gather([client.submit(_spin, pure=False, workers=[a]) for a in addrs])
+    return len(addrs) * alone / max(together)         # the work's own times, no round trip
 
 
 def _row(label, n, serial, cluster, res, workers, cpu, ceiling):

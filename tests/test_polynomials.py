@@ -95,13 +95,14 @@ def test_fixed_values_inside_a_function_fold_into_bounded_constants():
 def test_a_large_product_formed_with_arrays_is_the_loops_to_the_bit(monkeypatch):
     """Products of many terms are formed with arrays: the same terms and magnitudes as the
     plain loop, bit for bit and in the same order (so later sums add in the same order), on
-    random sparse polynomials of 1 to 6 variables with cancelling and repeated keys."""
+    random sparse polynomials of 1 to 6 variables with cancelling and repeated keys (and the
+    loop's result where the arrays cannot hold the exponents)."""
     import workbench.symbolic.polynomials as P
 
     rng = np.random.default_rng(3)
 
-    def poly(nvars, n):
-        keys = {tuple(int(e) for e in rng.integers(0, 4, nvars)) for _ in range(n)}
+    def poly(nvars, n, low=0):
+        keys = {tuple(int(e) for e in rng.integers(low, 4, nvars)) for _ in range(n)}
         terms = {k: float(rng.choice([1.0, -1.0, 1 / 3, -1 / 3, 0.1]) * 10.0 ** rng.integers(-3, 4)) for k in keys}
         cancelled = list(keys)[: len(keys) // 5]                 # stored magnitude, no coefficient
         terms = {k: v for k, v in terms.items() if k not in cancelled}
@@ -119,6 +120,13 @@ def test_a_large_product_formed_with_arrays_is_the_loops_to_the_bit(monkeypatch)
         loop = a * b
         assert bits(fast.terms) == bits(loop.terms) and bits(fast.mag) == bits(loop.mag)
         assert fast.depth == loop.depth and fast.nvars == loop.nvars
+    # negative exponents (a Poly built by hand) and exponents beyond an integer code: the loop
+    huge = P.Poly._raw({(2 ** 63 - 1, 0): 1.0, (0, 1): 2.0}, {(2 ** 63 - 1, 0): 1.0, (0, 1): 2.0}, 2, 0)
+    for a, b in ((poly(2, 40, low=-2), poly(2, 40, low=-2)), (huge, poly(2, 300))):
+        monkeypatch.setattr(P, "_VECTOR_PRODUCT", 0)
+        fast = a * b
+        monkeypatch.setattr(P, "_VECTOR_PRODUCT", 10 ** 9)
+        assert bits(fast.terms) == bits((a * b).terms) and bits(fast.mag) == bits((a * b).mag)
 
 
 def test_poly_keeps_cancelled_terms_for_its_bound_but_not_among_its_terms():

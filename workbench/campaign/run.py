@@ -547,8 +547,7 @@ def _check_condition(pending: list, df, names) -> None:
 
 
 def _run_batch(ev, rule, indices) -> BatchResult:
-    """On a worker: the batch's result (its values drawn there by ``rule``), without the
-    sampled values (the client has them)."""
+    """On a worker: the batch's result, with the sampled values drawn there by ``rule``."""
     return ev.run(indices, rule.values(indices))
 
 

@@ -28,6 +28,7 @@ polynomial in one symbol, rounding residue of cancellations removed).
 """
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 from functools import lru_cache
 from typing import Any, Callable, Sequence
@@ -892,13 +893,18 @@ def _product_arrays(p: Poly, q: Poly) -> tuple[dict, dict] | None:
     """The terms and magnitudes of ``p * q`` as :meth:`Poly.__mul__`'s loop forms them: every
     pair of terms in the loop's order (``p``'s terms outer), each sum accumulated in that order
     (``np.add.at`` adds one pair after another), the keys in the order they first occur, so
-    that the result is the loop's to the bit. None where the exponents are too large for an
-    integer code of a key (the loop then)."""
-    k1, k2 = np.array(list(p.mag), dtype=np.int64), np.array(list(q.mag), dtype=np.int64)
+    that the result is the loop's to the bit. None (the loop then) for exponents that are
+    negative or too large for an integer code of a key, or for more than a few million pairs
+    (the arrays' memory)."""
+    if len(p.mag) * len(q.mag) > 4_000_000 or p.nvars == 0:
+        return None
+    e1, e2 = list(p.mag), list(q.mag)
+    hi = [max(a) + max(b) for a, b in zip(zip(*e1), zip(*e2))]            # Python ints: no overflow
+    if min(min(map(min, zip(*e1))), min(map(min, zip(*e2)))) < 0 or math.prod(h + 1 for h in hi) >= 2 ** 62:
+        return None
+    k1, k2 = np.array(e1, dtype=np.int64), np.array(e2, dtype=np.int64)
     keys = (k1[:, None, :] + k2[None, :, :]).reshape(-1, p.nvars)
     radix = keys.max(axis=0) + 1
-    if float(np.prod(radix.astype(float))) >= 2.0 ** 62:
-        return None
     weights = np.concatenate([[1], np.cumprod(radix[:0:-1])])[::-1]
     codes = keys @ weights
     _, first, inverse = np.unique(codes, return_index=True, return_inverse=True)
