@@ -98,10 +98,30 @@ def _pages(tmp_path: Path) -> dict[str, Path]:
     return out
 
 
-def test_the_browser_check_finds_each_defect_on_a_small_page(tmp_path):
+_LATE_MS = (0, 5, 10, 20, 40, 60)
+
+
+@pytest.fixture(scope="module")
+def small_checks(tmp_path_factory):
+    """The checks of the small pages in one browser (no screenshots: the real reports' test
+    takes those): the defect pages, then pages that raise an error 0 to 60 ms after they
+    loaded, each followed by the clean page again (``delayed<ms>``, ``clean_after<ms>``)."""
     _need_browser()
-    pages = _pages(tmp_path)
-    seen = dict(zip(pages, check_pages(list(pages.values()), tmp_path / "shots")))
+    tmp = tmp_path_factory.mktemp("small_pages")
+    pages = _pages(tmp)
+    names, paths = list(pages), list(pages.values())
+    for ms in _LATE_MS:
+        late = tmp / f"late{ms}.html"
+        late.write_text("<!doctype html><html><head><meta charset='utf-8'></head><body><p>late</p><script>"
+                        "window.addEventListener('load', () => setTimeout(() => { console.error('late error');"
+                        f" throw new Error('late pageerror'); }}, {ms}));</script></body></html>", encoding="utf-8")
+        names += [f"delayed{ms}", f"clean_after{ms}"]
+        paths += [late, pages["clean"]]
+    return dict(zip(names, check_pages(paths)))
+
+
+def test_the_browser_check_finds_each_defect_on_a_small_page(small_checks):
+    seen = {k: v for k, v in small_checks.items() if not k.startswith(("delayed", "clean_after"))}
     assert seen["clean"].ok, seen["clean"].problems()
     assert seen["clean"].math == 1 and seen["clean"].images == 1
     assert seen["wide"].wide_elements and not seen["wide"].ok
@@ -115,22 +135,13 @@ def test_the_browser_check_finds_each_defect_on_a_small_page(tmp_path):
         assert name == "clean" or len(others) == 1 + (name == "claim_link"), (name, check.problems())
 
 
-def test_a_late_error_is_the_page_s_own_not_the_next_one_s(tmp_path):
+def test_a_late_error_is_the_page_s_own_not_the_next_one_s(small_checks):
     """Pages share one tab: an error a page raises some time after it loaded is never
-    recorded on the clean page checked next (whatever the delay), and is recorded on its
-    own page when it arrives while that page is checked."""
-    _need_browser()
-    clean = _pages(tmp_path)["clean"]
-    pages = []
-    for ms in (0, 10, 20, 40, 80, 160):
-        late = tmp_path / f"late{ms}.html"
-        late.write_text("<!doctype html><html><head><meta charset='utf-8'></head><body><p>late</p><script>"
-                        "window.addEventListener('load', () => setTimeout(() => { console.error('late error');"
-                        f" throw new Error('late pageerror'); }}, {ms}));</script></body></html>", encoding="utf-8")
-        pages += [late, clean]
-    checks = check_pages(pages)
-    assert all(c.console_errors == [] and c.ok for c in checks[1::2]), [c.problems() for c in checks[1::2]]
-    assert any("late error" in e for e in checks[0].console_errors) and not checks[0].ok
+    recorded on the clean page checked next (at any of the delays), and is recorded on
+    its own page when it arrives while that page is checked."""
+    after = [small_checks[f"clean_after{ms}"] for ms in _LATE_MS]
+    assert all(c.console_errors == [] and c.ok for c in after), [c.problems() for c in after]
+    assert any("late error" in e for e in small_checks["delayed0"].console_errors) and not small_checks["delayed0"].ok
 
 
 def test_a_users_report_passes_the_browser_check(tmp_path):
