@@ -6,10 +6,11 @@ one takes :data:`_PILOT_SECONDS` (they are real samples, kept), then batches of 
 a second each. On a cluster the client computes nothing: the evaluator and the
 :class:`~workbench.campaign.sampling.SampleRule` are sent to every worker once
 (``scatter(broadcast=True)``: the compiled functions travel once per worker, not with each
-task), a task carries sample indices only (the worker draws their values, of the Sobol sequence
-only its batch's rows, and returns them with the outputs: a copy of a few arrays costs
-the client less than drawing them again on the cores the workers use), and every task is pinned to a worker (loosely: a lost worker's tasks
-run elsewhere), two queued on each from the start: a probe (the same doubling, on the
+task), a task carries sample indices only (the worker draws their values, of the Sobol
+sequence only its batch's rows, and returns them with the outputs: a copy of a few arrays
+costs the client less than drawing them again on the cores the workers use), and every
+task is pinned to a worker (loosely: a lost worker's tasks run elsewhere), two queued on
+each from the start: a probe (the same doubling, on the
 worker), which measures the time per sample there, and a second probe that takes about
 twice :data:`_PILOT_SECONDS` of work in one batch sized from that measurement, so that no
 worker waits for the client's answer to its first probe. Then batches are handed out
