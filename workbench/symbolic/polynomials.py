@@ -899,13 +899,13 @@ def _product_arrays(p: Poly, q: Poly) -> tuple[dict, dict] | None:
     if len(p.mag) * len(q.mag) > 4_000_000 or p.nvars == 0:
         return None
     e1, e2 = list(p.mag), list(q.mag)
-    hi = [max(a) + max(b) for a, b in zip(zip(*e1), zip(*e2))]            # Python ints: no overflow
-    if min(min(map(min, zip(*e1))), min(map(min, zip(*e2)))) < 0 or math.prod(h + 1 for h in hi) >= 2 ** 62:
+    cols1, cols2 = list(zip(*e1)), list(zip(*e2))
+    radix = [max(a) + max(b) + 1 for a, b in zip(cols1, cols2)]       # Python ints: no overflow
+    if min(map(min, cols1 + cols2)) < 0 or math.prod(radix) >= 2 ** 62:
         return None
     k1, k2 = np.array(e1, dtype=np.int64), np.array(e2, dtype=np.int64)
     keys = (k1[:, None, :] + k2[None, :, :]).reshape(-1, p.nvars)
-    radix = keys.max(axis=0) + 1
-    weights = np.concatenate([[1], np.cumprod(radix[:0:-1])])[::-1]
+    weights = np.concatenate([[1], np.cumprod(np.array(radix[:0:-1], dtype=np.int64))])[::-1]
     codes = keys @ weights
     _, first, inverse = np.unique(codes, return_index=True, return_inverse=True)
     order = np.argsort(first, kind="stable")          # the keys in the order they first occur
